@@ -1,0 +1,28 @@
+"""Falling Risk: the Bayesian network of Kobayashi et al., exact and fast.
+
+>>> import falling_risk
+>>> model = falling_risk.paper_model()
+>>> model.gaits
+('biped', 'quadruped')
+"""
+
+from falling_risk.compiled import CompiledEvaluator
+from falling_risk.errors import InvalidMeasurementError, InvalidModelError
+from falling_risk.handset import paper_model
+from falling_risk.limits import GaitLimits, Measurement
+from falling_risk.model import FallingRiskModel
+from falling_risk.persistence import load_model, save_model
+from falling_risk.structure import NetworkStructure
+
+__all__ = [
+    "CompiledEvaluator",
+    "FallingRiskModel",
+    "GaitLimits",
+    "InvalidMeasurementError",
+    "InvalidModelError",
+    "Measurement",
+    "NetworkStructure",
+    "load_model",
+    "paper_model",
+    "save_model",
+]

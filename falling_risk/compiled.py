@@ -1,0 +1,229 @@
+"""Falling Risk (eq. 4-5) compiled from the CPTs into a few numpy array steps.
+
+Why it is exact
+---------------
+The X nodes are roots with independent marginals p_j = Pr(X_j = 1) (eq. 2), so
+any probability in the network is a *multilinear* polynomial in the p_j. The
+evaluator writes eq. 4-5 in that polynomial form, with coefficients computed
+once from the CPTs:
+
+1. Factor nodes whose X-parent sets overlap are dependent; they are grouped
+   into *blocks* (in the paper's Fig. 4 every Y_i is its own block, which is
+   why eq. 4 can take the product of the marginals Pr(Y_i)).
+2. For every block and every non-empty set T of its factors, the *moment*
+   Pr(all Y in T = 1) is a multilinear polynomial in the block's p_j
+   (eq. 5 generalised to a block).
+3. Pr(Z = 1 | Y, a) is multilinear in the binary Y, so
+   S(a) = sum_T d_T(a) * prod_blocks Pr(Y_(T in block) = 1), which is eq. 4.
+
+Each polynomial is evaluated as monomial products (a gather and a multiply)
+followed by one matrix product with the coefficients. Batch and gaits are
+array axes, so a control cycle (every gait x 17 horizon steps) is one call.
+Agreement with pgmpy's VariableElimination is tested to 1e-12.
+"""
+
+from __future__ import annotations
+
+import os
+from concurrent.futures import ThreadPoolExecutor
+from itertools import product
+
+import numpy as np
+from scipy.special import erf
+
+from falling_risk.limits import GaitLimits
+from falling_risk.network import conditional_true, node_states
+from falling_risk.structure import NetworkStructure
+
+#: rows per chunk in a batch: large enough to amortise numpy's call cost,
+#: small enough for the intermediates to stay in cache.
+CHUNK_ROWS = 8192
+
+
+def _mobius(table: np.ndarray) -> np.ndarray:
+    """Multilinear coefficients of a table over binary axes 1.. (axis 0 is the gait).
+
+    ``table[g, x1, .., xm]`` becomes ``coef[g, t1, .., tm]`` with
+    ``table = sum_t coef[t] * prod_{k: t_k = 1} x_k``.
+    """
+    coef = table.astype(float, copy=True)
+    for axis in range(1, coef.ndim):
+        upper = [slice(None)] * coef.ndim
+        lower = [slice(None)] * coef.ndim
+        upper[axis], lower[axis] = 1, 0
+        coef[tuple(upper)] -= coef[tuple(lower)]
+    return coef
+
+
+def _gait_first(table: np.ndarray, parents: tuple[str, ...], gait: str, n_gaits: int):
+    """Move the gait axis first, or add a broadcast gait axis if the node has none."""
+    if gait in parents:
+        return np.moveaxis(table, parents.index(gait), 0), tuple(p for p in parents if p != gait)
+    return np.broadcast_to(table, (n_gaits, *table.shape)), parents
+
+
+def _on_axes(table: np.ndarray, own: tuple[str, ...], axes: tuple[str, ...]) -> np.ndarray:
+    """Broadcast a (gait, *own) table onto (gait, *axes), with own a subset of axes."""
+    order = sorted(range(len(own)), key=lambda k: axes.index(own[k]))
+    table = np.transpose(table, (0, *(k + 1 for k in order)))
+    shape = (table.shape[0], *(2 if a in own else 1 for a in axes))
+    return np.broadcast_to(table.reshape(shape), (table.shape[0], *(2,) * len(axes)))
+
+
+def _factor_index(terms: list[tuple[int, ...]], pad: int) -> np.ndarray:
+    """Terms as rows of column indices, padded with the column that holds 1."""
+    depth = max(1, max(len(t) for t in terms))
+    return np.array([(*t, *(pad,) * (depth - len(t))) for t in terms], dtype=np.intp)
+
+
+def _available_cores() -> int:
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+
+
+class CompiledEvaluator:
+    """Falling Risk for every gait, from measurements, in vectorised numpy.
+
+    Parameters
+    ----------
+    network : pgmpy.models.DiscreteBayesianNetwork
+        A network checked against ``structure``.
+    structure : NetworkStructure
+    limits : GaitLimits
+        x_max per gait and measured node; its gait order is the output order.
+    """
+
+    def __init__(self, network, structure: NetworkStructure, limits: GaitLimits):
+        gaits = limits.gaits
+        n_gaits, n_measured = len(gaits), len(structure.measured)
+        states = node_states(structure, gaits)
+        self.n_gaits = n_gaits
+        self.n_measured = n_measured
+        # eq. 2-3: Pr(X = 1) = erf(|x| * scale) with scale = 1 / (sqrt(2) sigma)
+        self._scale = (np.sqrt(2.0) / limits.as_array())[:, :, None]
+
+        p_true = {}  # factor -> (X parents, table over (gait, *X parents))
+        for node in (*structure.factors, structure.fall):
+            parents = structure.parents_of(node)
+            table, others = _gait_first(
+                conditional_true(network, node, parents, states), parents, structure.gait, n_gaits
+            )
+            p_true[node] = (others, table)
+
+        blocks: list[tuple[tuple[str, ...], tuple[str, ...]]] = []  # (X nodes, Y nodes)
+        for y in structure.factors:
+            xs, ys = set(p_true[y][0]), [y]
+            for block in [b for b in blocks if xs & set(b[0])]:
+                blocks.remove(block)
+                xs |= set(block[0])
+                ys = [*block[1], *ys]
+            order = [x for x in structure.measured if x in xs]
+            blocks.append((tuple(order), tuple(f for f in structure.factors if f in ys)))
+
+        x_column = {x: j for j, x in enumerate(structure.measured)}
+        monomials: dict[tuple[int, ...], int] = {(): 0}
+        segments = []  # first moment column of each block; its moments follow in mask order
+        entries = []  # (monomial, moment column, coefficient per gait)
+        for xs, ys in blocks:
+            start = sum(1 << len(b[1]) for b in blocks[: len(segments)])
+            segments.append(start)
+            for mask in range(1, 1 << len(ys)):  # mask 0 is the empty product, 1
+                subset = [y for k, y in enumerate(ys) if mask >> k & 1]
+                coef = _mobius(np.prod([_on_axes(p_true[y][1], p_true[y][0], xs) for y in subset], axis=0))
+                for bits in np.ndindex(*(2,) * len(xs)):
+                    term = tuple(x_column[x] for x, b in zip(xs, bits) if b)
+                    monomial = monomials.setdefault(term, len(monomials))
+                    entries.append((monomial, start + mask, coef[(slice(None), *bits)]))
+        n_moments = sum(1 << len(ys) for _, ys in blocks)
+        self._moment_coefficients = np.zeros((n_gaits, n_moments, len(monomials)))
+        for monomial, column, values in entries:
+            self._moment_coefficients[:, column, monomial] += values
+        self._moment_coefficients[:, segments, 0] = 1.0
+        factor_index = _factor_index(list(monomials), pad=n_measured)
+        self._monomial_depth = factor_index.shape[1]
+        self._monomial_gather = factor_index.T.ravel()
+        column_of = {y: start + (1 << ys.index(y)) for (_, ys), start in zip(blocks, segments) for y in ys}
+        self._factor_columns = np.array([column_of[y] for y in structure.factors])
+
+        # eq. 4: S = sum over subsets T of Z's factor parents of d_T * E[prod_T Y],
+        # with E[prod_T Y] the product over blocks of the block's moment of T.
+        fall_ys, fall_table = p_true[structure.fall]
+        fall_coef = _mobius(fall_table)
+        used = [(ys, start) for (_, ys), start in zip(blocks, segments) if set(ys) & set(fall_ys)]
+        self._term_segments = [slice(start, start + (1 << len(ys))) for ys, start in used]
+        coefficients = []
+        for masks in product(*(range(1 << len(ys)) for ys, _ in used)):
+            chosen = {y for (ys, _), mask in zip(used, masks) for k, y in enumerate(ys) if mask >> k & 1}
+            if chosen <= set(fall_ys):
+                coefficients.append(fall_coef[(slice(None), *(int(y in chosen) for y in fall_ys))])
+            else:
+                coefficients.append(np.zeros(n_gaits))
+        self._term_coefficients = np.stack(coefficients, axis=1)[:, None, :]
+
+    def probabilities(self, x: np.ndarray) -> np.ndarray:
+        """Eq. 2-3 for every gait: Pr(X = 1), (n_rows, n_measured) -> (n_rows, n_gaits, n_measured)."""
+        x = np.asarray(x, dtype=float).reshape(-1, self.n_measured)
+        return np.moveaxis(self._extended_probabilities(x)[:, :-1], -1, 0)
+
+    def risk(self, x: np.ndarray, threads: int | None = None) -> np.ndarray:
+        """S(a) for rows of finite measurements: (n_rows, n_measured) -> (n_rows, n_gaits).
+
+        A batch larger than :data:`CHUNK_ROWS` is cut into chunks evaluated
+        on ``threads`` threads (default: the cores this process may use);
+        numpy releases the GIL in each step, and every chunk is independent,
+        so the result does not depend on the thread count.
+        """
+        x = np.asarray(x, dtype=float).reshape(-1, self.n_measured)
+        if len(x) <= CHUNK_ROWS:
+            return self._risk_of_rows(x)
+        out = np.empty((len(x), self.n_gaits))
+
+        def evaluate(start: int) -> None:
+            chunk = x[start : start + CHUNK_ROWS]
+            out[start : start + len(chunk)] = self._risk_of_rows(chunk)
+
+        starts = range(0, len(x), CHUNK_ROWS)
+        with ThreadPoolExecutor(threads or _available_cores()) as pool:
+            list(pool.map(evaluate, starts))
+        return out
+
+    def risk_from_probabilities(self, p: np.ndarray) -> np.ndarray:
+        """S(a) from Pr(X = 1): (n_rows, n_gaits, n_measured) -> (n_rows, n_gaits)."""
+        p = np.moveaxis(np.asarray(p, dtype=float), 0, -1)
+        ones = np.ones((p.shape[0], 1, p.shape[2]))
+        return self._risk(self._moments(np.concatenate([p, ones], axis=1))).T
+
+    def factor_probabilities(self, x: np.ndarray) -> np.ndarray:
+        """Pr(Y_i = 1) per gait: (n_rows, n_measured) -> (n_rows, n_gaits, n_factors)."""
+        x = np.asarray(x, dtype=float).reshape(-1, self.n_measured)
+        moments = self._moments(self._extended_probabilities(x))
+        return np.moveaxis(moments[:, self._factor_columns], -1, 0)
+
+    def _risk_of_rows(self, x: np.ndarray) -> np.ndarray:
+        return self._risk(self._moments(self._extended_probabilities(x))).T
+
+    # Inside, arrays are laid out (gait, term, row): rows last, so that every
+    # step is a long contiguous loop and the matrix products are true GEMMs.
+
+    def _extended_probabilities(self, x: np.ndarray) -> np.ndarray:
+        """Pr(X = 1) per gait, (n_gaits, n_measured + 1, n_rows); the last row is 1."""
+        p = np.ones((self.n_gaits, self.n_measured + 1, len(x)))
+        body = p[:, :-1]
+        np.multiply(np.abs(x).T, self._scale, out=body)
+        erf(body, out=body)
+        return p
+
+    def _moments(self, p: np.ndarray) -> np.ndarray:
+        """Block moments (eq. 5), from one gather of the monomials' factors."""
+        factors = p[:, self._monomial_gather]
+        n = factors.shape[1] // self._monomial_depth
+        monomials = factors[:, :n]
+        for k in range(1, self._monomial_depth):
+            monomials = monomials * factors[:, k * n : (k + 1) * n]
+        return self._moment_coefficients @ monomials
+
+    def _risk(self, moments: np.ndarray) -> np.ndarray:
+        """Eq. 4: the Kronecker product of the blocks' moments, weighted by d."""
+        terms = moments[:, self._term_segments[0]]
+        for segment in self._term_segments[1:]:
+            terms = (terms[:, :, None] * moments[:, None, segment]).reshape(self.n_gaits, -1, moments.shape[-1])
+        return (self._term_coefficients @ terms)[:, 0]
