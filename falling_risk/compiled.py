@@ -25,6 +25,7 @@ Agreement with pgmpy's VariableElimination is tested to 1e-12.
 from __future__ import annotations
 
 import os
+import threading
 from concurrent.futures import ThreadPoolExecutor
 from itertools import product
 
@@ -98,6 +99,7 @@ class CompiledEvaluator:
         states = node_states(structure, gaits)
         self.n_gaits = n_gaits
         self.n_measured = n_measured
+        self._workspaces = threading.local()
         # eq. 2-3: Pr(X = 1) = erf(|x| * scale) with scale = 1 / (sqrt(2) sigma)
         self._scale = (np.sqrt(2.0) / limits.as_array())[:, :, None]
 
@@ -149,7 +151,8 @@ class CompiledEvaluator:
         fall_ys, fall_table = p_true[structure.fall]
         fall_coef = _mobius(fall_table)
         used = [(ys, start) for (_, ys), start in zip(blocks, segments) if set(ys) & set(fall_ys)]
-        self._term_segments = [slice(start, start + (1 << len(ys))) for ys, start in used]
+        # With no factor parent, S(a) is a constant: use block 0's empty product, 1.
+        self._term_segments = [slice(start, start + (1 << len(ys))) for ys, start in used] or [slice(0, 1)]
         coefficients = []
         for masks in product(*(range(1 << len(ys)) for ys, _ in used)):
             chosen = {y for (ys, _), mask in zip(used, masks) for k, y in enumerate(ys) if mask >> k & 1}
@@ -162,68 +165,123 @@ class CompiledEvaluator:
     def probabilities(self, x: np.ndarray) -> np.ndarray:
         """Eq. 2-3 for every gait: Pr(X = 1), (n_rows, n_measured) -> (n_rows, n_gaits, n_measured)."""
         x = np.asarray(x, dtype=float).reshape(-1, self.n_measured)
-        return np.moveaxis(self._extended_probabilities(x)[:, :-1], -1, 0)
+        work = _Workspace(self, len(x))
+        self._probabilities(x, work)
+        return np.moveaxis(work.p[:, :-1], -1, 0)
 
     def risk(self, x: np.ndarray, threads: int | None = None) -> np.ndarray:
         """S(a) for rows of finite measurements: (n_rows, n_measured) -> (n_rows, n_gaits).
 
-        A batch larger than :data:`CHUNK_ROWS` is cut into chunks evaluated
-        on ``threads`` threads (default: the cores this process may use);
-        numpy releases the GIL in each step, and every chunk is independent,
-        so the result does not depend on the thread count.
+        A batch larger than :data:`CHUNK_ROWS` is cut into chunks, spread over
+        ``threads`` threads (default: the cores this process may use); numpy
+        releases the GIL in each step. Chunk boundaries do not depend on the
+        thread count, so neither does the result.
         """
         x = np.asarray(x, dtype=float).reshape(-1, self.n_measured)
         if len(x) <= CHUNK_ROWS:
-            return self._risk_of_rows(x)
+            return self._evaluate(x).T.copy()
         out = np.empty((len(x), self.n_gaits))
-
-        def evaluate(start: int) -> None:
-            chunk = x[start : start + CHUNK_ROWS]
-            out[start : start + len(chunk)] = self._risk_of_rows(chunk)
-
-        starts = range(0, len(x), CHUNK_ROWS)
-        with ThreadPoolExecutor(threads or _available_cores()) as pool:
-            list(pool.map(evaluate, starts))
+        n_chunks = -(-len(x) // CHUNK_ROWS)
+        threads = min(threads or _available_cores(), n_chunks)
+        part = -(-n_chunks // threads) * CHUNK_ROWS
+        with ThreadPoolExecutor(threads) as pool:
+            parts = [pool.submit(self._risk_into, x[a : a + part], out[a : a + part]) for a in range(0, len(x), part)]
+            for future in parts:
+                future.result()
         return out
 
     def risk_from_probabilities(self, p: np.ndarray) -> np.ndarray:
         """S(a) from Pr(X = 1): (n_rows, n_gaits, n_measured) -> (n_rows, n_gaits)."""
-        p = np.moveaxis(np.asarray(p, dtype=float), 0, -1)
-        ones = np.ones((p.shape[0], 1, p.shape[2]))
-        return self._risk(self._moments(np.concatenate([p, ones], axis=1))).T
+        p = np.asarray(p, dtype=float)
+        work = self._workspace(len(p))
+        work.p_measured[...] = np.moveaxis(p, 0, -1)
+        self._moments(work)
+        return self._risk(work).T.copy()
 
     def factor_probabilities(self, x: np.ndarray) -> np.ndarray:
         """Pr(Y_i = 1) per gait: (n_rows, n_measured) -> (n_rows, n_gaits, n_factors)."""
         x = np.asarray(x, dtype=float).reshape(-1, self.n_measured)
-        moments = self._moments(self._extended_probabilities(x))
-        return np.moveaxis(moments[:, self._factor_columns], -1, 0)
+        work = self._workspace(len(x))
+        self._probabilities(x, work)
+        self._moments(work)
+        return np.moveaxis(work.moments[:, self._factor_columns], -1, 0)
 
-    def _risk_of_rows(self, x: np.ndarray) -> np.ndarray:
-        return self._risk(self._moments(self._extended_probabilities(x))).T
+    def _risk_into(self, x: np.ndarray, out: np.ndarray) -> None:
+        """Evaluate ``x`` chunk by chunk into ``out``."""
+        for start in range(0, len(x), CHUNK_ROWS):
+            chunk = x[start : start + CHUNK_ROWS]
+            out[start : start + len(chunk)] = self._evaluate(chunk).T
+
+    def _evaluate(self, x: np.ndarray) -> np.ndarray:
+        """S for one chunk, (n_gaits, n_rows), a view into this thread's workspace."""
+        work = self._workspace(len(x))
+        self._probabilities(x, work)
+        self._moments(work)
+        return self._risk(work)
+
+    def _workspace(self, n_rows: int) -> "_Workspace":
+        """This thread's workspace for ``n_rows`` rows: a control loop allocates nothing."""
+        work = getattr(self._workspaces, "last", None)
+        if work is None or work.n_rows != n_rows:
+            work = self._workspaces.last = _Workspace(self, n_rows)
+        return work
 
     # Inside, arrays are laid out (gait, term, row): rows last, so that every
     # step is a long contiguous loop and the matrix products are true GEMMs.
 
-    def _extended_probabilities(self, x: np.ndarray) -> np.ndarray:
-        """Pr(X = 1) per gait, (n_gaits, n_measured + 1, n_rows); the last row is 1."""
-        p = np.ones((self.n_gaits, self.n_measured + 1, len(x)))
-        body = p[:, :-1]
-        np.multiply(np.abs(x).T, self._scale, out=body)
-        erf(body, out=body)
-        return p
+    def _probabilities(self, x: np.ndarray, work: "_Workspace") -> None:
+        """Eq. 2-3 into ``work.p``, whose last row stays 1 (the empty product)."""
+        np.multiply(np.abs(x).T, self._scale, out=work.p_measured)
+        erf(work.p_measured, out=work.p_measured)
 
-    def _moments(self, p: np.ndarray) -> np.ndarray:
-        """Block moments (eq. 5), from one gather of the monomials' factors."""
-        factors = p[:, self._monomial_gather]
-        n = factors.shape[1] // self._monomial_depth
-        monomials = factors[:, :n]
-        for k in range(1, self._monomial_depth):
-            monomials = monomials * factors[:, k * n : (k + 1) * n]
-        return self._moment_coefficients @ monomials
+    def _moments(self, work: "_Workspace") -> None:
+        """Block moments (eq. 5): monomials from one gather, then one matrix product."""
+        np.take(work.p, self._monomial_gather, axis=1, out=work.factors, mode="clip")
+        first, *others = work.factor_parts
+        for k, part in enumerate(others):
+            np.multiply(first if k == 0 else work.monomials, part, out=work.monomials)
+        np.matmul(self._moment_coefficients, work.monomials, out=work.moments)
 
-    def _risk(self, moments: np.ndarray) -> np.ndarray:
+    def _risk(self, work: "_Workspace") -> np.ndarray:
         """Eq. 4: the Kronecker product of the blocks' moments, weighted by d."""
-        terms = moments[:, self._term_segments[0]]
-        for segment in self._term_segments[1:]:
-            terms = (terms[:, :, None] * moments[:, None, segment]).reshape(self.n_gaits, -1, moments.shape[-1])
-        return (self._term_coefficients @ terms)[:, 0]
+        for terms, block, product in work.kron_steps:
+            np.multiply(terms, block, out=product)
+        np.matmul(self._term_coefficients, work.terms, out=work.risk)
+        return work.risk[:, 0]
+
+
+class _Workspace:
+    """Every intermediate array (and view) of one evaluation of ``n_rows`` rows.
+
+    Reused for every chunk and every call of the same size on a thread:
+    allocating fresh temporaries cost as much as the arithmetic, and a
+    control loop should not allocate.
+    """
+
+    def __init__(self, evaluator: CompiledEvaluator, n_rows: int):
+        n_gaits = evaluator.n_gaits
+
+        def array(n_terms: int) -> np.ndarray:
+            return np.empty((n_gaits, n_terms, n_rows))
+
+        depth = evaluator._monomial_depth
+        n_monomials = evaluator._moment_coefficients.shape[2]
+        self.n_rows = n_rows
+        self.p = np.ones((n_gaits, evaluator.n_measured + 1, n_rows))
+        self.p_measured = self.p[:, :-1]
+        self.factors = array(depth * n_monomials)
+        self.factor_parts = [self.factors[:, k * n_monomials : (k + 1) * n_monomials] for k in range(depth)]
+        self.monomials = self.factor_parts[0] if depth == 1 else array(n_monomials)
+        self.moments = array(evaluator._moment_coefficients.shape[1])
+        self.kron_steps = []  # (terms so far, next block's moments, their Kronecker product)
+        terms = self.moments[:, evaluator._term_segments[0]]
+        for segment in evaluator._term_segments[1:]:
+            size = segment.stop - segment.start
+            product = array(terms.shape[1] * size)
+            self.kron_steps.append(
+                (terms[:, :, None], self.moments[:, None, segment],
+                 product.reshape(n_gaits, terms.shape[1], size, n_rows))
+            )
+            terms = product
+        self.terms = terms
+        self.risk = array(1)

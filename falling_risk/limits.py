@@ -64,7 +64,7 @@ PAPER_X_MAX: dict[str, tuple[float, ...]] = {
         0.076,  # x1: inscribed radius of the three-limb support triangle
         0.076,  # x2: static gait, so the COG margin is the same triangle
         _QUADRUPED_EDGE_RAD,  # x3: 0.188 rad
-        _tipping_rate_rad_s(_QUADRUPED_EDGE_RAD, 0.40),  # x4: 0.935 rad/s
+        _tipping_rate_rad_s(_QUADRUPED_EDGE_RAD, 0.40),  # x4: 0.928 rad/s
         _QUADRUPED_EDGE_RAD,  # x5
         0.10,  # x6: limb clearance of the crawl
     ),

@@ -85,6 +85,11 @@ class FallingRiskModel:
         return self._network
 
     @property
+    def evaluator(self) -> CompiledEvaluator:
+        """The compiled evaluator, for callers that validate their input upstream."""
+        return self._evaluator
+
+    @property
     def gaits(self) -> tuple[str, ...]:
         """Gait names, in the column order of every result."""
         return self.limits.gaits
@@ -103,7 +108,7 @@ class FallingRiskModel:
         x = check_measurements(x, self.structure.measured)
         if x.ndim != 1:
             raise InvalidMeasurementError(f"measurements: expected one vector, got shape {x.shape}; use risk_batch")
-        s = self._evaluator.risk(x)[0]
+        s = self._evaluator.risk(x, threads=1)[0]
         if gait is None:
             return dict(zip(self.gaits, s.tolist()))
         return float(s[self._gait_index(gait)])

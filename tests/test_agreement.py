@@ -78,7 +78,25 @@ def test_large_batch_is_chunked_and_threaded_without_changing_results(model):
     from falling_risk.compiled import CHUNK_ROWS
 
     x = random_measurements(4, model, n_rows=2 * CHUNK_ROWS + 5)
-    evaluator = model._evaluator
+    evaluator = model.evaluator
     one_thread = evaluator.risk(x, threads=1)
     np.testing.assert_array_equal(evaluator.risk(x, threads=2), one_thread)
     np.testing.assert_allclose(one_thread[-5:], model.risk_batch(x[-5:]), rtol=0, atol=1e-15)
+
+
+def test_fall_node_with_only_the_gait_as_parent_has_a_constant_risk():
+    from falling_risk import FallingRiskModel, GaitLimits, Measurement, NetworkStructure
+
+    structure = NetworkStructure(measured=("X1",), factors=("Y1",), parents={"Y1": ("X1",), "Z": ("gait",)})
+    limits = GaitLimits((Measurement("X1", "q", "m"),), {"a": (0.1,), "b": (0.2,)})
+    model = FallingRiskModel.from_tables(
+        structure, limits, {"Y1": np.array([0.1, 0.9]), "Z": np.array([0.3, 0.6])}, cpt_source="test"
+    )
+    x = np.array([[0.0], [0.05], [3.0]])
+    np.testing.assert_allclose(model.risk_batch(x), [[0.3, 0.6]] * 3, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(ReferenceInference(model).risk(x), model.risk_batch(x), rtol=0, atol=TOLERANCE)
+
+
+def test_empty_batch_gives_an_empty_result(model):
+    assert model.risk_batch(np.zeros((0, 6))).shape == (0, 2)
+    assert model.risk_batch(np.zeros((0, 17, 6)), on_missing="worst_case").shape == (0, 17, 2)

@@ -13,11 +13,12 @@ from falling_risk.evidence import probability_true
 
 
 @settings(max_examples=50, deadline=None)
-@given(x=st.floats(-5, 5), sigma=st.floats(0.01, 2))
-def test_eq2_is_the_gaussian_mass_inside_plus_minus_x(x, sigma):
+@given(ratio=st.floats(-8, 8), sigma=st.floats(0.01, 2))
+def test_eq2_is_the_gaussian_mass_inside_plus_minus_x(ratio, sigma):
     def density(t):  # eq. 1
         return math.exp(-t * t / (2 * sigma**2)) / (math.sqrt(2 * math.pi) * sigma)
 
+    x = ratio * sigma
     mass, _ = quad(density, -abs(x), abs(x))
     assert probability_true(x, sigma) == pytest.approx(mass, abs=1e-9)
 

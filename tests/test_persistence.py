@@ -161,3 +161,8 @@ def test_interruption_between_the_two_files_is_detected_not_mixed(tmp_path, monk
 def test_unknown_save_format_is_rejected(tmp_path):
     with pytest.raises(ValueError, match="format"):
         save_model(paper_model(), tmp_path / "m", format="xdsl")
+
+
+def test_saved_files_are_readable_by_others(tmp_path):
+    save_model(paper_model(), tmp_path / "m")
+    assert (tmp_path / "m.xmlbif").stat().st_mode & 0o044 == 0o044

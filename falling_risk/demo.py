@@ -1,0 +1,131 @@
+"""The main job until the simulator lands: Falling Risk over a measurement sequence.
+
+Loads a saved model and a CSV of measurements (``time_s`` and one column per
+measured node, ``x1`` .. ``x6``), evaluates S(a) for every gait, treats NaN
+readings as sensor dropouts (worst case, see
+:meth:`FallingRiskModel.risk_batch`), and writes a plot and a text summary.
+
+Run ``python -m falling_risk.demo --help``.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from falling_risk.errors import InvalidMeasurementError
+from falling_risk.model import FallingRiskModel
+from falling_risk.persistence import load_model
+
+ROOT = Path(__file__).resolve().parent.parent
+DEFAULT_MODEL = ROOT / "data" / "models" / "paper_handset"
+DEFAULT_MEASUREMENTS = ROOT / "data" / "measurements" / "demo_walk.csv"
+
+
+def load_measurements(path, n_measured: int) -> tuple[np.ndarray, np.ndarray]:
+    """(time [s], measurements) from a CSV, checked: columns, time, a complete last row."""
+    path = Path(path)
+    raw = path.read_bytes()
+    if raw and not raw.endswith(b"\n"):
+        raise InvalidMeasurementError(f"{path}: the file ends mid-row (half-written?)")
+    table = pd.read_csv(path)
+    columns = ["time_s", *(f"x{i + 1}" for i in range(n_measured))]
+    missing = [c for c in columns if c not in table.columns]
+    if missing:
+        raise InvalidMeasurementError(f"{path}: missing columns {missing}")
+    time_s = table["time_s"].to_numpy(dtype=float)
+    if len(time_s) == 0 or not np.isfinite(time_s).all() or (np.diff(time_s) <= 0).any():
+        raise InvalidMeasurementError(f"{path}: 'time_s' must be finite and strictly increasing")
+    return time_s, table[columns[1:]].to_numpy(dtype=float)
+
+
+def summarise(model: FallingRiskModel, time_s: np.ndarray, x: np.ndarray, s: np.ndarray) -> str:
+    """A short text report of S(a) over the sequence."""
+    dt = np.median(np.diff(time_s)) if len(time_s) > 1 else 0.0
+    lines = [
+        f"Falling Risk over {len(time_s)} samples, {time_s[0]:.2f}-{time_s[-1]:.2f} s "
+        f"(CPTs: {model.cpt_source}, gaits: {', '.join(model.gaits)})",
+        f"{'gait':<12}{'mean S':>8}{'max S':>8}{'at [s]':>8}{'S > 0.5':>9}",
+    ]
+    for g, gait in enumerate(model.gaits):
+        k = int(np.argmax(s[:, g]))
+        lines.append(
+            f"{gait:<12}{s[:, g].mean():8.3f}{s[k, g]:8.3f}{time_s[k]:8.2f}{(s[:, g] > 0.5).sum() * dt:8.2f}s"
+        )
+    safest = np.bincount(np.argmin(s, axis=1), minlength=len(model.gaits)) / len(s)
+    lines.append("lowest-risk gait: " + ", ".join(f"{g} {100 * f:.0f} %" for g, f in zip(model.gaits, safest)))
+    dropped = ~np.isfinite(x)
+    if dropped.any():
+        nodes = [model.structure.measured[j] for j in np.flatnonzero(dropped.any(axis=0))]
+        lines.append(
+            f"sensor dropouts: {int(dropped.any(axis=1).sum())} samples ({', '.join(nodes)}), "
+            "evaluated as worst case"
+        )
+    return "\n".join(lines)
+
+
+def plot(model: FallingRiskModel, time_s: np.ndarray, x: np.ndarray, s: np.ndarray, path: Path) -> None:
+    """Measurements relative to x_max, Pr(Y = 1) and S(a) against time, to a PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    finite = np.isfinite(x).all(axis=1)
+    q = np.full((len(x), len(model.gaits), len(model.structure.factors)), np.nan)
+    q[finite] = model.factor_probabilities(x[finite])
+    first = model.gaits[0]
+    fig, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
+    x_max = np.array(model.limits.x_max[first])
+    for j, node in enumerate(model.structure.measured):
+        axes[0].plot(time_s, np.abs(x[:, j]) / x_max[j], lw=0.8, label=f"|x{j + 1}| ({node})")
+    axes[0].set_ylabel(f"|x| / x_max ({first})")
+    for i, node in enumerate(model.structure.factors):
+        meaning = model.factor_meanings.get(node, "")
+        axes[1].plot(time_s, q[:, 0, i], lw=1, label=f"{node}: {meaning}")
+    axes[1].set_ylabel(f"Pr(Y = 1) ({first})")
+    for g, gait in enumerate(model.gaits):
+        axes[2].plot(time_s, s[:, g], lw=1.2, label=gait)
+    axes[2].axhline(0.5, color="grey", ls=":", lw=0.8)
+    axes[2].set_ylabel("Falling Risk S(a)")
+    axes[2].set_xlabel("time [s]")
+    for ax in axes:
+        for t in time_s[~finite]:
+            ax.axvspan(t, t + np.median(np.diff(time_s)), color="red", alpha=0.08, lw=0)
+        ax.legend(fontsize=7, loc="upper left")
+        ax.grid(alpha=0.3)
+    axes[1].set_ylim(0, 1)
+    axes[2].set_ylim(0, 1)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def run(model_path=DEFAULT_MODEL, measurements_path=DEFAULT_MEASUREMENTS, out_dir="out") -> str:
+    """Evaluate, write ``risk.png`` and ``summary.txt`` into ``out_dir``, return the summary."""
+    model = load_model(model_path)
+    time_s, x = load_measurements(measurements_path, len(model.structure.measured))
+    s = model.risk_batch(x, on_missing="worst_case")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    plot(model, time_s, x, s, out / "risk.png")
+    summary = summarise(model, time_s, x, s)
+    (out / "summary.txt").write_text(summary + "\n")
+    return summary
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--model", default=DEFAULT_MODEL, help="saved model (path without suffix)")
+    parser.add_argument("--measurements", default=DEFAULT_MEASUREMENTS, help="CSV: time_s, x1..x6")
+    parser.add_argument("--out", default="out", help="folder for risk.png and summary.txt")
+    args = parser.parse_args(argv)
+    print(run(args.model, args.measurements, args.out))
+    print(f"wrote {Path(args.out) / 'risk.png'} and {Path(args.out) / 'summary.txt'}")
+
+
+if __name__ == "__main__":
+    main()
