@@ -77,6 +77,70 @@ def _factor_index(terms: list[tuple[int, ...]], pad: int) -> np.ndarray:
     return np.array([(*t, *(pad,) * (depth - len(t))) for t in terms], dtype=np.intp)
 
 
+def _blocks(structure: NetworkStructure, x_parents: dict[str, tuple[str, ...]]):
+    """Group the factors into blocks that share no X parent: [(X nodes, factors)]."""
+    blocks: list[tuple[set, list]] = []
+    for y in structure.factors:
+        xs, ys = set(x_parents[y]), [y]
+        for block in [b for b in blocks if xs & b[0]]:
+            blocks.remove(block)
+            xs |= block[0]
+            ys = [*block[1], *ys]
+        blocks.append((xs, ys))
+    return [
+        (tuple(x for x in structure.measured if x in xs), tuple(f for f in structure.factors if f in ys))
+        for xs, ys in blocks
+    ]
+
+
+def _moment_coefficients(blocks, p_true, measured: tuple[str, ...], n_gaits: int):
+    """Coefficients turning X monomials into every block's moments (eq. 5, per block).
+
+    Returns (coefficients (gait, moment, monomial), monomials as tuples of X
+    columns, first moment column of each block). A block's moments follow in
+    bitmask order over its factors; mask 0 is the empty product, 1.
+    """
+    x_column = {x: j for j, x in enumerate(measured)}
+    monomials: dict[tuple[int, ...], int] = {(): 0}
+    segments, entries, start = [], [], 0
+    for xs, ys in blocks:
+        segments.append(start)
+        for mask in range(1, 1 << len(ys)):
+            subset = [y for k, y in enumerate(ys) if mask >> k & 1]
+            coef = _mobius(np.prod([_on_axes(p_true[y][1], p_true[y][0], xs) for y in subset], axis=0))
+            for bits in np.ndindex(*(2,) * len(xs)):
+                term = tuple(x_column[x] for x, b in zip(xs, bits) if b)
+                entries.append((monomials.setdefault(term, len(monomials)), start + mask, coef[(slice(None), *bits)]))
+        start += 1 << len(ys)
+    coefficients = np.zeros((n_gaits, start, len(monomials)))
+    for monomial, column, values in entries:
+        coefficients[:, column, monomial] += values
+    coefficients[:, segments, 0] = 1.0
+    return coefficients, list(monomials), segments
+
+
+def _fall_terms(blocks, segments, fall_ys: tuple[str, ...], fall_table: np.ndarray, n_gaits: int):
+    """Eq. 4 as weights on the Kronecker product of the blocks' moments.
+
+    S = sum over sets T of Z's factor parents of d_T(a) * E[prod_T Y], and
+    E[prod_T Y] is the product over blocks of the block's moment of T. Only
+    blocks holding a parent of Z take part. Returns (moment slices, weights
+    (gait, 1, term)).
+    """
+    fall_coef = _mobius(fall_table)
+    used = [(ys, start) for (_, ys), start in zip(blocks, segments) if set(ys) & set(fall_ys)]
+    # With no factor parent, S(a) is a constant: use block 0's empty product, 1.
+    term_segments = [slice(start, start + (1 << len(ys))) for ys, start in used] or [slice(0, 1)]
+    weights = []
+    for masks in product(*(range(1 << len(ys)) for ys, _ in used)):
+        chosen = {y for (ys, _), mask in zip(used, masks) for k, y in enumerate(ys) if mask >> k & 1}
+        if chosen <= set(fall_ys):
+            weights.append(fall_coef[(slice(None), *(int(y in chosen) for y in fall_ys))])
+        else:
+            weights.append(np.zeros(n_gaits))
+    return term_segments, np.stack(weights, axis=1)[:, None, :]
+
+
 def _available_cores() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
@@ -111,63 +175,25 @@ class CompiledEvaluator:
             )
             p_true[node] = (others, table)
 
-        blocks: list[tuple[tuple[str, ...], tuple[str, ...]]] = []  # (X nodes, Y nodes)
-        for y in structure.factors:
-            xs, ys = set(p_true[y][0]), [y]
-            for block in [b for b in blocks if xs & set(b[0])]:
-                blocks.remove(block)
-                xs |= set(block[0])
-                ys = [*block[1], *ys]
-            order = [x for x in structure.measured if x in xs]
-            blocks.append((tuple(order), tuple(f for f in structure.factors if f in ys)))
-
-        x_column = {x: j for j, x in enumerate(structure.measured)}
-        monomials: dict[tuple[int, ...], int] = {(): 0}
-        segments = []  # first moment column of each block; its moments follow in mask order
-        entries = []  # (monomial, moment column, coefficient per gait)
-        for xs, ys in blocks:
-            start = sum(1 << len(b[1]) for b in blocks[: len(segments)])
-            segments.append(start)
-            for mask in range(1, 1 << len(ys)):  # mask 0 is the empty product, 1
-                subset = [y for k, y in enumerate(ys) if mask >> k & 1]
-                coef = _mobius(np.prod([_on_axes(p_true[y][1], p_true[y][0], xs) for y in subset], axis=0))
-                for bits in np.ndindex(*(2,) * len(xs)):
-                    term = tuple(x_column[x] for x, b in zip(xs, bits) if b)
-                    monomial = monomials.setdefault(term, len(monomials))
-                    entries.append((monomial, start + mask, coef[(slice(None), *bits)]))
-        n_moments = sum(1 << len(ys) for _, ys in blocks)
-        self._moment_coefficients = np.zeros((n_gaits, n_moments, len(monomials)))
-        for monomial, column, values in entries:
-            self._moment_coefficients[:, column, monomial] += values
-        self._moment_coefficients[:, segments, 0] = 1.0
-        factor_index = _factor_index(list(monomials), pad=n_measured)
+        blocks = _blocks(structure, {y: p_true[y][0] for y in structure.factors})
+        self._moment_coefficients, monomials, segments = _moment_coefficients(
+            blocks, p_true, structure.measured, n_gaits
+        )
+        factor_index = _factor_index(monomials, pad=n_measured)
         self._monomial_depth = factor_index.shape[1]
         self._monomial_gather = factor_index.T.ravel()
         column_of = {y: start + (1 << ys.index(y)) for (_, ys), start in zip(blocks, segments) for y in ys}
         self._factor_columns = np.array([column_of[y] for y in structure.factors])
-
-        # eq. 4: S = sum over subsets T of Z's factor parents of d_T * E[prod_T Y],
-        # with E[prod_T Y] the product over blocks of the block's moment of T.
-        fall_ys, fall_table = p_true[structure.fall]
-        fall_coef = _mobius(fall_table)
-        used = [(ys, start) for (_, ys), start in zip(blocks, segments) if set(ys) & set(fall_ys)]
-        # With no factor parent, S(a) is a constant: use block 0's empty product, 1.
-        self._term_segments = [slice(start, start + (1 << len(ys))) for ys, start in used] or [slice(0, 1)]
-        coefficients = []
-        for masks in product(*(range(1 << len(ys)) for ys, _ in used)):
-            chosen = {y for (ys, _), mask in zip(used, masks) for k, y in enumerate(ys) if mask >> k & 1}
-            if chosen <= set(fall_ys):
-                coefficients.append(fall_coef[(slice(None), *(int(y in chosen) for y in fall_ys))])
-            else:
-                coefficients.append(np.zeros(n_gaits))
-        self._term_coefficients = np.stack(coefficients, axis=1)[:, None, :]
+        self._term_segments, self._term_coefficients = _fall_terms(
+            blocks, segments, *p_true[structure.fall], n_gaits
+        )
 
     def probabilities(self, x: np.ndarray) -> np.ndarray:
         """Eq. 2-3 for every gait: Pr(X = 1), (n_rows, n_measured) -> (n_rows, n_gaits, n_measured)."""
         x = np.asarray(x, dtype=float).reshape(-1, self.n_measured)
-        work = _Workspace(self, len(x))
+        work = self._workspace(len(x))
         self._probabilities(x, work)
-        return np.moveaxis(work.p[:, :-1], -1, 0)
+        return np.moveaxis(work.p_measured, -1, 0).copy()
 
     def risk(self, x: np.ndarray, threads: int | None = None) -> np.ndarray:
         """S(a) for rows of finite measurements: (n_rows, n_measured) -> (n_rows, n_gaits).
@@ -244,8 +270,8 @@ class CompiledEvaluator:
 
     def _risk(self, work: "_Workspace") -> np.ndarray:
         """Eq. 4: the Kronecker product of the blocks' moments, weighted by d."""
-        for terms, block, product in work.kron_steps:
-            np.multiply(terms, block, out=product)
+        for terms, block, kron in work.kron_steps:
+            np.multiply(terms, block, out=kron)
         np.matmul(self._term_coefficients, work.terms, out=work.risk)
         return work.risk[:, 0]
 
@@ -277,11 +303,11 @@ class _Workspace:
         terms = self.moments[:, evaluator._term_segments[0]]
         for segment in evaluator._term_segments[1:]:
             size = segment.stop - segment.start
-            product = array(terms.shape[1] * size)
+            kron = array(terms.shape[1] * size)
             self.kron_steps.append(
                 (terms[:, :, None], self.moments[:, None, segment],
-                 product.reshape(n_gaits, terms.shape[1], size, n_rows))
+                 kron.reshape(n_gaits, terms.shape[1], size, n_rows))
             )
-            terms = product
+            terms = kron
         self.terms = terms
         self.risk = array(1)

@@ -42,7 +42,6 @@ def test_overlapping_parents_make_factors_dependent_and_still_agree():
         factors=("Y1", "Y2", "Y3"),
         parents={"Y1": ("X1", "X2"), "Y2": ("X2", "gait"), "Y3": ("X3",), "Z": ("Y1", "Y2", "Y3", "gait")},
     )
-    gaits = ("walk", "crawl", "roll")
     limits = GaitLimits(
         tuple(Measurement(x, x, "m") for x in structure.measured),
         {"walk": (0.1, 0.2, 0.3), "crawl": (0.2, 0.3, 0.4), "roll": (0.3, 0.1, 0.5)},

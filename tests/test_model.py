@@ -79,8 +79,9 @@ def test_dropout_is_never_less_cautious_and_never_nan(seed, data):
     worst = model.risk_batch(dropped, on_missing="worst_case")
     assert np.isfinite(worst).all()
     # Whatever the sensor would have read, the dropout risk is at least as high.
-    for value in (x, np.where(np.isin(np.arange(n), missing), 0.0, x), np.where(np.isin(np.arange(n), missing), 1e3, x)):
-        assert (worst >= model.risk_batch(value) - 1e-12).all()
+    lost = np.isin(np.arange(n), missing)
+    for reading in (x, np.where(lost, 0.0, x), np.where(lost, 1e3, x)):
+        assert (worst >= model.risk_batch(reading) - 1e-12).all()
 
 
 def test_dropout_in_the_handset_model_reads_as_beyond_the_limit(model):

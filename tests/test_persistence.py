@@ -88,31 +88,41 @@ def test_corrupt_metadata_is_named(tmp_path):
         load_model(tmp_path / "m")
 
 
-@pytest.mark.parametrize("version", [0, 2, "1"])
-def test_unknown_format_version_is_rejected(tmp_path, version):
-    _, meta = _saved(tmp_path)
-    data = json.loads(meta.read_text())
-    data["format_version"] = version
-    meta.write_text(json.dumps(data))
-    with pytest.raises(InvalidModelError, match="unknown 'format_version'"):
-        load_model(tmp_path / "m")
+def _set_version(version):
+    def edit(data):
+        data["format_version"] = version
+    return edit
 
 
-def test_missing_metadata_key_is_named(tmp_path):
-    _, meta = _saved(tmp_path)
-    data = json.loads(meta.read_text())
+def _drop_fall_role(data):
     del data["roles"]["fall"]
-    meta.write_text(json.dumps(data))
-    with pytest.raises(InvalidModelError, match="missing key 'roles.fall'"):
-        load_model(tmp_path / "m")
 
 
-def test_bad_x_max_in_metadata_is_named(tmp_path):
+def _negative_x_max(data):
+    data["measurements"][1]["x_max"]["biped"] = -1.0
+
+
+def _unknown_network_format(data):
+    data["network_format"] = "xdsl"
+
+
+@pytest.mark.parametrize(
+    "edit, message",
+    [
+        (_set_version(0), "unknown 'format_version' 0"),
+        (_set_version(2), "unknown 'format_version' 2"),
+        (_set_version("1"), "unknown 'format_version' '1'"),
+        (_drop_fall_role, "missing key 'roles.fall'"),
+        (_negative_x_max, r"x_max\['biped'\]\[X2\]"),
+        (_unknown_network_format, "unknown 'network_format' 'xdsl'"),
+    ],
+)
+def test_bad_metadata_is_named(tmp_path, edit, message):
     _, meta = _saved(tmp_path)
     data = json.loads(meta.read_text())
-    data["measurements"][1]["x_max"]["biped"] = -1.0
+    edit(data)
     meta.write_text(json.dumps(data))
-    with pytest.raises(InvalidModelError, match=r"x_max\['biped'\]\[X2\]"):
+    with pytest.raises(InvalidModelError, match=message):
         load_model(tmp_path / "m")
 
 
