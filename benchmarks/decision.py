@@ -1,0 +1,64 @@
+"""One locomotion decision next to the Falling Risk evaluation it consumes.
+
+Prints, measured in the same run:
+
+* ``decision_us``: one :meth:`LocomotionLayer.update`, the decision of every
+  time step: strategy II's speed choice (three speeds) and strategy I's
+  rewards for every gait over the 17-step horizon, input checks included;
+* ``decision_point_us``: ``update`` followed by ``select`` (eq. 9, reward
+  reset, eq. 16), what a double-support moment costs;
+* ``risk_cycle_us``: the Falling Risk it consumes, ``model.risk_batch`` for
+  17 horizon steps x 2 gaits.
+
+The last line is JSON. Run: ``python benchmarks/decision.py``
+"""
+
+import json
+import statistics
+import time
+
+import numpy as np
+
+from falling_risk import paper_model
+from robot.locomotion import FallingRiskForecast, LocomotionLayer, LocomotionParameters
+
+
+def per_call_us(function, calls=2000, repeats=15):
+    """Median over ``repeats`` of the mean time of ``calls`` calls [us]."""
+    function()
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        for _ in range(calls):
+            function()
+        times.append((time.perf_counter() - start) / calls * 1e6)
+    return statistics.median(times)
+
+
+def main():
+    params = LocomotionParameters()
+    model = paper_model()
+    forecast = FallingRiskForecast(model)
+    rng = np.random.default_rng(0)
+    horizon = rng.normal(0, 1, (params.horizon_steps + 1, 6)) * model.limits.sigma("biped")
+    risk = forecast(horizon)
+    layer = LocomotionLayer(params)
+
+    def decision_point():
+        layer.update(risk)
+        layer.select()
+
+    figures = {
+        "decision_us": round(per_call_us(lambda: layer.update(risk)), 2),
+        "decision_point_us": round(per_call_us(decision_point), 2),
+        "risk_cycle_us": round(per_call_us(lambda: forecast(horizon)), 2),
+    }
+    figures["decision_to_risk_ratio"] = round(figures["decision_us"] / figures["risk_cycle_us"], 2)
+    print(f"decision (speed choice + rewards of every gait): {figures['decision_us']} us; "
+          f"with the gait selection of a decision point: {figures['decision_point_us']} us")
+    print(f"Falling Risk it consumes (2 gaits x 17 steps): {figures['risk_cycle_us']} us")
+    print(json.dumps(figures))
+
+
+if __name__ == "__main__":
+    main()
