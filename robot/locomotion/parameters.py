@@ -28,12 +28,13 @@ leaves four choices open; their defaults and reasons:
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Mapping
 
 import tomli_w
+
+from robot.tomlfile import load_toml
 
 
 class InvalidParameterError(ValueError):
@@ -106,15 +107,7 @@ class LocomotionParameters:
     @classmethod
     def from_toml(cls, path) -> "LocomotionParameters":
         """Read parameters from a TOML file; missing keys keep their defaults."""
-        path = Path(path)
-        try:
-            data = tomllib.loads(path.read_text(encoding="utf-8"))
-        except (OSError, tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
-            raise InvalidParameterError(f"{path}: cannot read TOML ({error})") from None
-        try:
-            return cls.from_dict(data)
-        except InvalidParameterError as error:
-            raise InvalidParameterError(f"{path}: {error}") from None
+        return load_toml(path, cls.from_dict, InvalidParameterError)
 
     @classmethod
     def from_dict(cls, data: Mapping) -> "LocomotionParameters":

@@ -1,0 +1,65 @@
+"""What the robot can sense: limb-end wrenches (ZMP), torso posture and rate.
+
+The four limb ends sit on weld joints; the wrench such a joint transmits,
+plus the end's own weight, is the ground reaction (quasi-statically), and
+the centre of pressure follows from it (FACTS.md: about 2 us per limb).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from robot import body_spec as spec
+from robot.body import Robot
+from robot.simulation import GRAVITY_MPS2
+
+#: A limb end carrying less than this normal force [N] is taken as unloaded.
+CONTACT_FORCE_N = 5.0
+_SOLE_BOTTOM_Z_M = -spec.ANKLE_HEIGHT_M  # the sole's bottom face in the sole frame
+
+
+def sole_loads(robot: Robot) -> dict[str, tuple[np.ndarray, float]]:
+    """Per sole: (centre of pressure in the world [m], normal force [N])."""
+    loads = {}
+    for side, sole in robot.soles.items():
+        wrench = sole.getParentJoint().getWrenchToChildBodyNode()  # [torque; force] in the sole frame
+        torque, force = wrench[:3], wrench[3:].copy()
+        force[2] += sole.getMass() * GRAVITY_MPS2
+        normal = force[2]
+        if normal < CONTACT_FORCE_N:
+            loads[side] = (np.full(3, np.nan), max(normal, 0.0))
+            continue
+        z = _SOLE_BOTTOM_Z_M
+        local = np.array([(z * force[0] - torque[1]) / normal, (torque[0] + z * force[1]) / normal, z])
+        loads[side] = (sole.getWorldTransform().multiply(local), normal)
+    return loads
+
+
+def measured_zmp(robot: Robot) -> np.ndarray:
+    """The ZMP of the feet [m] (x, y): the force-weighted centre of pressure; NaN in flight."""
+    points, forces = [], []
+    for cop, normal in sole_loads(robot).values():
+        if normal >= CONTACT_FORCE_N:
+            points.append(cop[:2])
+            forces.append(normal)
+    if not forces:
+        return np.full(2, np.nan)
+    return np.average(points, axis=0, weights=forces)
+
+
+def torso_tilt_rad(robot: Robot) -> float:
+    """Angle between the torso's up axis and the world's vertical [rad]."""
+    up = robot.torso.getWorldTransform().rotation()[:, 2]
+    return float(np.arccos(np.clip(up[2], -1.0, 1.0)))
+
+
+def torso_pitch_roll_rad(robot: Robot) -> tuple[float, float]:
+    """Torso pitch (forward positive) and roll (left side up positive) [rad]."""
+    up = robot.torso.getWorldTransform().rotation()[:, 2]
+    return float(np.arctan2(up[0], up[2])), float(np.arctan2(-up[1], up[2]))
+
+
+def torso_rate_rad_s(robot: Robot) -> float:
+    """Norm of the torso's roll and pitch rate (the horizontal part of its angular velocity) [rad/s]."""
+    omega = robot.torso.getAngularVelocity()  # world frame
+    return float(np.hypot(omega[0], omega[1]))

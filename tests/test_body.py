@@ -1,0 +1,60 @@
+"""The robot body: what the paper says of Gorilla Robot III, and a sound DART model."""
+
+import numpy as np
+import pytest
+
+from robot import body_spec
+from robot.body import ARM_JOINTS, LEG_JOINTS, LUMBAR_JOINTS, SIDES, build_robot, close_body_pairs
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return build_robot()
+
+
+def test_size_and_mass_are_those_of_gorilla_robot_iii(robot):
+    assert robot.skeleton.getMass() == pytest.approx(body_spec.total_mass_kg())
+    assert robot.skeleton.getMass() == pytest.approx(24.0, abs=0.5)
+    assert body_spec.standing_height_m() == pytest.approx(1.0, abs=0.05)
+
+
+def test_joint_counts_are_6_per_leg_5_per_arm_2_lumbar(robot):
+    names = set(robot.dof)
+    assert {f"{s}_{j}" for s in SIDES for j in LEG_JOINTS} <= names
+    assert {f"{s}_{j}" for s in SIDES for j in ARM_JOINTS} <= names
+    assert set(LUMBAR_JOINTS) <= names
+    assert len(names) == 2 * 6 + 2 * 5 + 2
+    assert robot.skeleton.getNumDofs() == len(names) + 6  # plus the free-floating pelvis
+
+
+def test_every_joint_is_a_limited_servo(robot):
+    import dartpy as dart
+
+    for name, index in robot.dof.items():
+        dof = robot.skeleton.getDof(index)
+        assert robot.skeleton.getJoint(name).getActuatorType() == dart.dynamics.ActuatorType.SERVO, name
+        assert 0 < dof.getForceUpperLimit() <= 40.0 and dof.getForceLowerLimit() == -dof.getForceUpperLimit()
+        assert 0 < dof.getVelocityUpperLimit() <= 6.0
+
+
+def test_force_sensed_limb_ends_sit_on_weld_joints(robot):
+    for body in robot.limb_ends().values():
+        assert body.getParentJoint().getType() == "WeldJoint"
+    sole = robot.soles["left"]
+    assert sole.getShapeNode(0).getShape().getSize().tolist() == list(body_spec.SOLE.size_m)
+
+
+def test_bodies_on_the_same_joint_cluster_never_collide_but_the_legs_do(robot):
+    pairs = {frozenset((a.getName(), b.getName())) for a, b in close_body_pairs(robot)}
+    assert frozenset(("pelvis", "left_thigh")) in pairs  # three joints apart, touching at rest
+    assert frozenset(("left_shank", "left_sole")) in pairs
+    assert frozenset(("left_shank", "right_shank")) not in pairs
+    assert frozenset(("torso", "left_forearm")) not in pairs
+
+
+def test_default_pose_puts_the_soles_below_the_hips(robot):
+    skeleton = robot.skeleton
+    skeleton.setPositions(np.zeros(skeleton.getNumDofs()))
+    left = robot.soles["left"].getWorldTransform().translation()
+    hip_drop = body_spec.HIP_DROP_M + body_spec.LEG_LENGTH_M + body_spec.ANKLE_HEIGHT_M
+    assert left.tolist() == pytest.approx([0.0, body_spec.HIP_OFFSET_Y_M, -(hip_drop - body_spec.ANKLE_HEIGHT_M)])
