@@ -1,0 +1,1 @@
+"""Gaits of the robot as pure-numpy pattern generators, importable without DART."""
