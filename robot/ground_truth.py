@@ -1,0 +1,43 @@
+"""Privileged ground truth that only the simulator has, for labelling episodes.
+
+A real robot does not know its true COG, how far it is from the edge of its
+support polygon, or the exact terrain under and ahead of its feet; the
+learning code uses these to label the direct falling factors offline.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import ConvexHull, QhullError
+
+from robot import body_spec as spec
+from robot.body import Robot
+from robot.sensors import CONTACT_FORCE_N, sole_loads
+
+_CORNERS = np.array([[sx * spec.SOLE.size_m[0] / 2, sy * spec.SOLE.size_m[1] / 2, -spec.ANKLE_HEIGHT_M]
+                     for sx in (-1, 1) for sy in (-1, 1)])
+
+
+def support_margin_m(robot: Robot) -> float:
+    """Signed distance [m] from the COG's ground projection to the edge of the support polygon.
+
+    Positive inside; the polygon is the convex hull of the loaded soles; NaN
+    with no sole loaded.
+    """
+    corners = [sole.getWorldTransform().multiply(c)[:2] for side, sole in robot.soles.items()
+               if sole_loads(robot)[side][1] >= CONTACT_FORCE_N for c in _CORNERS]
+    if not corners:
+        return float("nan")
+    try:
+        hull = ConvexHull(np.array(corners))
+    except QhullError:
+        return float("nan")
+    point = np.append(robot.skeleton.getCOM()[:2], 1.0)
+    return float(-(hull.equations @ point).max())
+
+
+def step_height_ahead_m(terrain, x_m: float, y_m: float = 0.0) -> float:
+    """True x6: the height change within one foot length centred on ``x_m``."""
+    xs = x_m + np.linspace(-spec.SOLE.size_m[0] / 2, spec.SOLE.size_m[0] / 2, 33)
+    heights = terrain.height_at(xs, np.full_like(xs, y_m))
+    return float(np.nanmax(heights) - np.nanmin(heights))

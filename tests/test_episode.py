@@ -1,0 +1,62 @@
+"""The episode runner: a log per control period, a summary, and the same episode for the same seed."""
+
+import numpy as np
+import pytest
+
+from robot.episode import MEASUREMENTS, EpisodeConfig, main, run_episode
+from robot.simulation import Push
+
+SHORT = EpisodeConfig(course="flat", speed_mps=0.08, seed=3, duration_s=4.0)
+
+
+@pytest.fixture(scope="module")
+def episode():
+    return run_episode(SHORT)
+
+
+def test_a_short_flat_episode_runs_out_its_time_upright(episode):
+    assert episode.summary["outcome"] == "timeout"
+    assert len(episode.log) == pytest.approx(4.0 / SHORT.control_period_s, abs=2)
+    assert not episode.log["fall"].any()
+    assert episode.summary["distance_m"] > 0.1
+
+
+def test_x1_to_x6_are_finite_and_in_their_units(episode):
+    x = episode.log.loc[episode.log["time_s"] > 0.5, list(MEASUREMENTS)].to_numpy()
+    assert np.isfinite(x).all()
+    assert (x[:, [0, 1, 2, 3, 5]] >= 0).all()  # norms and heights; the slope x5 is signed
+    assert x[:, 0].max() < 0.2 and x[:, 1].max() < 0.05  # ZMP, COG errors [m]
+    assert x[:, 2].max() < 0.1 and x[:, 3].max() < 1.0  # tilt [rad], rate [rad/s]
+    assert np.abs(x[:, 4]).max() < 0.05 and x[:, 5].max() < 0.02  # flat ahead: slope [rad], step [m]
+
+
+def test_the_log_carries_gait_speed_phase_and_ground_truth(episode):
+    for column in ("gait", "speed_cmd_mps", "phase", "double_support", "cog_x_m", "support_margin_m",
+                   "terrain_left_m", "step_height_ahead_true_m", "fall"):
+        assert column in episode.log
+    assert episode.log["double_support"].any() and (~episode.log["double_support"]).any()
+    assert (episode.log["support_margin_m"].dropna() > -0.05).all()
+
+
+def test_the_same_seed_gives_the_same_episode_and_another_seed_another(episode):
+    again = run_episode(SHORT)
+    np.testing.assert_array_equal(again.log[list(MEASUREMENTS[:4])], episode.log[list(MEASUREMENTS[:4])])
+    other = run_episode(EpisodeConfig(course="flat", speed_mps=0.08, seed=4, duration_s=1.0))
+    assert not np.array_equal(other.log["x1"].to_numpy(), episode.log["x1"].to_numpy()[: len(other.log)])
+
+
+def test_a_strong_push_ends_the_episode_with_a_fall_in_the_log():
+    pushed = run_episode(EpisodeConfig(course="flat", duration_s=6.0,
+                                       pushes=(Push("torso", (0.0, 80.0, 0.0), start_s=2.0, duration_s=0.3),)))
+    assert pushed.summary["outcome"] == "fall"
+    assert pushed.log["fall"].iloc[-1] and not pushed.log["fall"].iloc[:-1].any()
+    assert 2.0 < pushed.summary["time_s"] < 6.0
+
+
+def test_the_command_line_writes_a_parquet_log_and_a_plot(tmp_path):
+    import pandas as pd
+
+    main(["--course", "flat", "--duration", "1.0", "--out", str(tmp_path)])
+    log = pd.read_parquet(tmp_path / "episode.parquet")
+    assert list(MEASUREMENTS) == [c for c in log.columns if c in MEASUREMENTS]
+    assert (tmp_path / "episode.png").read_bytes()[:4] == b"\x89PNG"
