@@ -63,11 +63,9 @@ class FallDetector:
         tilt = torso_tilt_rad(robot)
         if tilt > self.tilt_max_rad:
             return Event("fall", sim.time_s, f"torso tilted {tilt:.2f} rad")
-        robot_bodies = {skeleton.getBodyNode(i).getName() for i in range(skeleton.getNumBodyNodes())}
         allowed = {body.getName() for body in ends.values()}
-        terrain = {t.getBodyNode(i).getName() for t in sim.terrain for i in range(t.getNumBodyNodes())}
         for a, b in sim.contacts():
             for body, other in ((a, b), (b, a)):
-                if body in robot_bodies and body not in allowed and other in terrain:
+                if body in sim.robot_bodies and body not in allowed and other in sim.terrain_bodies:
                     return Event("fall", sim.time_s, f"{body} touched the ground")
         return None

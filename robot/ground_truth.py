@@ -24,8 +24,9 @@ def support_margin_m(robot: Robot) -> float:
     Positive inside; the polygon is the convex hull of the loaded soles; NaN
     with no sole loaded.
     """
+    loads = sole_loads(robot)
     corners = [sole.getWorldTransform().multiply(c)[:2] for side, sole in robot.soles.items()
-               if sole_loads(robot)[side][1] >= CONTACT_FORCE_N for c in _CORNERS]
+               if loads[side][1] >= CONTACT_FORCE_N for c in _CORNERS]
     if not corners:
         return float("nan")
     try:

@@ -38,6 +38,10 @@ class Push:
     duration_s: float
 
 
+def _body_names(skeletons) -> frozenset[str]:
+    return frozenset(s.getBodyNode(i).getName() for s in skeletons for i in range(s.getNumBodyNodes()))
+
+
 class Simulation:
     """A robot and its terrain in a DART world.
 
@@ -67,7 +71,8 @@ class Simulation:
         self._actuated = np.array(sorted(self.robot.dof.values()))
         self._speed_limits = np.array([skeleton.getDof(int(i)).getVelocityUpperLimit() for i in self._actuated])
         self._commands = np.zeros(skeleton.getNumDofs())
-        self._push_bodies = {}
+        self.robot_bodies = _body_names([skeleton])  #: names, for telling contacts apart
+        self.terrain_bodies = _body_names(self.terrain)
 
     @property
     def time_s(self) -> float:

@@ -88,8 +88,21 @@ class _Solids:
     ramps: list = field(default_factory=list)  # (x_start, x_end, z_start, z_end, friction)
 
 
+class _LevelGround:
+    """A segment that ends at the level it starts at: one ground column, things on top."""
+
+    @property
+    def rise_m(self) -> float:
+        """Ground level at the end minus at the start."""
+        return 0.0
+
+    def _lay(self, x0_m: float, level_m: float, solids: _Solids) -> None:
+        solids.columns.append((x0_m, x0_m + self.length_m, level_m, self.friction))
+        self._lay_on_top(x0_m, level_m, solids)
+
+
 @dataclass(frozen=True)
-class Flat:
+class Flat(_LevelGround):
     """Level ground.
 
     Examples
@@ -106,17 +119,12 @@ class Flat:
         _set(self, "length_m", _number("length_m", self.length_m, 0.0, open_low=True))
         _set(self, "friction", _number("friction", self.friction, 0.0))
 
-    @property
-    def rise_m(self) -> float:
-        """Ground level at the end minus at the start."""
-        return 0.0
-
-    def _lay(self, x0_m: float, level_m: float, solids: _Solids) -> None:
-        solids.columns.append((x0_m, x0_m + self.length_m, level_m, self.friction))
+    def _lay_on_top(self, x0_m: float, level_m: float, solids: _Solids) -> None:
+        """Nothing lies on flat ground."""
 
 
 @dataclass(frozen=True)
-class RoughGround:
+class RoughGround(_LevelGround):
     """Random low boxes on level ground, like the cushions of the paper's experiment.
 
     The paper's cushions are about 10 mm high, below what its laser resolves.
@@ -157,11 +165,6 @@ class RoughGround:
                 f"{self.length_m} m x {self.width_m} m segment"
             )
 
-    @property
-    def rise_m(self) -> float:
-        """Ground level at the end minus at the start."""
-        return 0.0
-
     def boxes_m(self) -> np.ndarray:
         """The boxes, one row each: x_min, x_max, y_min, y_max, height [m], x from the segment start."""
         rng = np.random.default_rng(self.seed)
@@ -172,14 +175,13 @@ class RoughGround:
         y = rng.uniform(size[:, 1] / 2 - self.width_m / 2, self.width_m / 2 - size[:, 1] / 2)
         return np.column_stack([x - size[:, 0] / 2, x + size[:, 0] / 2, y - size[:, 1] / 2, y + size[:, 1] / 2, height])
 
-    def _lay(self, x0_m: float, level_m: float, solids: _Solids) -> None:
-        solids.columns.append((x0_m, x0_m + self.length_m, level_m, self.friction))
+    def _lay_on_top(self, x0_m: float, level_m: float, solids: _Solids) -> None:
         for x_min, x_max, y_min, y_max, height in self.boxes_m():
             solids.blocks.append((x0_m + x_min, x0_m + x_max, y_min, y_max, level_m, level_m + height, self.friction))
 
 
 @dataclass(frozen=True)
-class Bumps:
+class Bumps(_LevelGround):
     """Flat round bumps on level ground, centred on y = 0: the paper's simulation.
 
     ``positions_m`` are the bump centres from the segment start; the paper's
@@ -206,13 +208,7 @@ class Bumps:
         _set(self, "positions_m", _numbers("positions_m", self.positions_m, radius, self.length_m - radius))
         _set(self, "friction", _number("friction", self.friction, 0.0))
 
-    @property
-    def rise_m(self) -> float:
-        """Ground level at the end minus at the start."""
-        return 0.0
-
-    def _lay(self, x0_m: float, level_m: float, solids: _Solids) -> None:
-        solids.columns.append((x0_m, x0_m + self.length_m, level_m, self.friction))
+    def _lay_on_top(self, x0_m: float, level_m: float, solids: _Solids) -> None:
         for x in self.positions_m:
             radius = self.diameter_m / 2
             solids.cylinders.append((x0_m + x, 0.0, radius, level_m, level_m + self.height_m, self.friction))
