@@ -1,9 +1,10 @@
 """Biped fall rate against speed and roughness, over seeds: episodes from DART physics.
 
-Each episode walks 0.5 m of flat ground, then ``--rough-m`` of random low
-boxes (the paper's cushions) of a given height range, then flat ground to
-the goal, at a constant commanded speed; the seed draws the boxes and the
-sensor noise. A fall is whatever robot.falls reads off the physics.
+Each rough episode walks 0.5 m of flat ground, then ``--rough-m`` of random
+low boxes (the paper's cushions) of a given height range, then flat ground
+to the goal, at a constant commanded speed; the seed draws the boxes and
+the sensor noise. Two more rows: 2.5 m of flat ground, and the paper's two
+50 mm steps. A fall is whatever robot.falls reads off the physics.
 
 Run: ``python scripts/fall_rates.py --seeds 10`` (about 10 min on 2 cores);
 it prints a markdown table and, as its last line, JSON.
@@ -28,6 +29,10 @@ def rough_course(height_range_m, rough_m: float) -> Course:
     return Course("rough_" + "_".join(f"{h * 1000:g}" for h in height_range_m), segments, goal_m=0.5 + rough_m + 0.5)
 
 
+def flat_course() -> Course:
+    return Course("flat_2_5", (Flat(2.7),), goal_m=2.5)
+
+
 def steps_course() -> Course:
     """The paper's two 50 mm steps (up onto a platform and down), on flat ground."""
     return Course("two_steps", (Flat(1.0), Steps((0.05, -0.05), (0.3, 0.3)), Flat(0.7)), goal_m=2.2)
@@ -47,7 +52,8 @@ def main(argv=None):
     args = parser.parse_args(argv)
     jobs = [(name, rough_course(heights, args.rough_m), speed, seed)
             for (name, heights), speed, seed in product(ROUGHNESS_M.items(), SPEEDS_MPS, range(args.seeds))]
-    jobs += [("50 mm steps", steps_course(), speed, seed) for speed, seed in product(SPEEDS_MPS, range(args.seeds))]
+    jobs += [(name, course, speed, seed) for (name, course), speed, seed in
+             product((("flat", flat_course()), ("50 mm steps", steps_course())), SPEEDS_MPS, range(args.seeds))]
     with ProcessPoolExecutor(args.workers) as pool:
         results = list(pool.map(episode, jobs))
     table = {}
