@@ -2,8 +2,9 @@
 
 The full loop is :func:`robot.episode.run_episode` on the flat course at
 0.08 m/s for 20 simulated seconds at a 1 ms physics step: physics, the
-walking controller (LIPM plan and IK at every step), sensors and the
-measurement vector every 20 ms, a 667-beam laser scan every 100 ms. The
+walking controller (LIPM plan, foot force control and IK every 2 ms),
+sensors and the measurement vector every 20 ms, a 667-beam laser scan every
+100 ms. The
 baseline, in the same run, is ``world.step()`` alone on the same robot
 standing on the same ground for as long, with the servo commands set and
 nothing else. ``controller_share`` is the full loop's extra time per

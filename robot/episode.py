@@ -1,7 +1,7 @@
 """One simulated episode: a course, a gait, a speed command, a seed, a duration.
 
-The runner steps the physics at 1 ms, the walking controller at every
-physics step, and samples the measurement vector x1..x6, the privileged
+The runner steps the physics at 1 ms and the walking controller every 2 ms
+(the servos hold its targets and rates in between), and samples the measurement vector x1..x6, the privileged
 ground truth and the robot's state every control period (20 ms). The laser
 scans every 100 ms. The episode ends at the goal, at a fall or a divergence
 read off the physics (:mod:`robot.falls`), or at the end of its duration.
@@ -53,6 +53,7 @@ class EpisodeConfig:
     seed: int = 0
     duration_s: float = 60.0
     time_step_s: float = 0.001
+    controller_period_s: float = 0.002
     control_period_s: float = 0.02
     laser_period_s: float = 0.1
     noise: SensorNoise = field(default_factory=SensorNoise)
@@ -91,16 +92,18 @@ def run_episode(config: EpisodeConfig) -> Episode:
     rng = np.random.default_rng(config.seed)
     speed = config.speed_mps if callable(config.speed_mps) else (lambda _t, v=config.speed_mps: v)
     detector = FallDetector()
+    controller_every = round(config.controller_period_s / config.time_step_s)
     control_every = round(config.control_period_s / config.time_step_s)
     laser_every = round(config.laser_period_s / config.time_step_s)
     rows, ahead, outcome, event = [], (np.nan, np.nan), "timeout", None
     previous_phase = None
     start = time.perf_counter()
     for k in range(round(config.duration_s / config.time_step_s)):
-        targets, rates, reference = walker.targets(sim.time_s, torso_pitch_roll_rad(robot))
-        if reference.phase != previous_phase and reference.phase in ("standing", "double_support"):
-            walker.planner.set_speed(min(speed(sim.time_s), walker.planner.max_speed_mps))
-        previous_phase = reference.phase
+        if k % controller_every == 0:
+            targets, rates, reference = walker.targets(sim.time_s, torso_pitch_roll_rad(robot))
+            if reference.phase != previous_phase and reference.phase in ("standing", "double_support"):
+                walker.planner.set_speed(min(speed(sim.time_s), walker.planner.max_speed_mps))
+            previous_phase = reference.phase
         sim.step(targets, rates)
         if k % control_every:
             continue

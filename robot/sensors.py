@@ -35,6 +35,12 @@ def sole_loads(robot: Robot) -> dict[str, tuple[np.ndarray, float]]:
     return loads
 
 
+def sole_normal_forces_n(robot: Robot) -> dict[str, float]:
+    """Per sole: the normal force [N] only, cheaper than :func:`sole_loads` (for a 1 kHz loop)."""
+    return {side: max(sole.getParentJoint().getWrenchToChildBodyNode()[5] + sole.getMass() * GRAVITY_MPS2, 0.0)
+            for side, sole in robot.soles.items()}
+
+
 def measured_zmp(robot: Robot) -> np.ndarray:
     """The ZMP of the feet [m] (x, y): the force-weighted centre of pressure; NaN in flight."""
     points, forces = [], []

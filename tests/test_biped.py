@@ -3,17 +3,18 @@
 import numpy as np
 import pytest
 
-from robot.course import load_course
+from robot.course import Course, load_course
 from robot.falls import FallDetector
 from robot.gait.biped import BipedWalker
 from robot.sensors import torso_pitch_roll_rad
 from robot.simulation import Simulation
-from robot.terrain import build_skeleton
+from robot.terrain import Flat, RoughGround, build_skeleton
 
 
-def walk(speed_mps, seconds, course="flat"):
-    sim = Simulation([build_skeleton(load_course(course).terrain())])
-    walker = BipedWalker(sim.robot)
+def walk(speed_mps, seconds, course="flat", **walker_options):
+    course = load_course(course) if isinstance(course, str) else course
+    sim = Simulation([build_skeleton(course.terrain())])
+    walker = BipedWalker(sim.robot, **walker_options)
     sim.robot.skeleton.setPositions(walker.initial_positions(ground_z_m=0.001))
     walker.planner.set_speed(speed_mps)
     detector, trace = FallDetector(), []
@@ -50,3 +51,14 @@ def test_the_cog_follows_the_lipm_plan(flat_walk):
     assert np.abs(error[:, 0]).max() < 0.02  # forward [m]
     assert np.abs(error[:, 1]).max() < 0.02  # lateral sway [m]
     assert np.abs(error[:, 2]).max() < 0.02  # height [m]
+
+
+def test_foot_force_control_carries_it_over_low_boxes():
+    # 2-5 mm boxes under stiff legs: without the control one sole takes all the
+    # weight on an edge and the robot topples (docs/simulation.md).
+    boxes = RoughGround(1.0, height_range_m=(0.002, 0.005), size_range_m=(0.10, 0.25), density_per_m2=20.0, seed=0)
+    course = Course("low_boxes", (Flat(0.5), boxes, Flat(0.7)), goal_m=2.0)
+    controlled, _ = walk(0.08, 20.0, course)
+    stiff, _ = walk(0.08, 20.0, course, force_gain_m_per_n_s=0.0)
+    assert controlled is None
+    assert stiff is not None and stiff.kind == "fall"
