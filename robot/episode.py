@@ -60,6 +60,20 @@ class EpisodeConfig:
     laser_noise_m: float = 0.0
     pushes: tuple[Push, ...] = ()
 
+    def __post_init__(self):
+        for key in ("duration_s", "time_step_s", "controller_period_s", "control_period_s", "laser_period_s"):
+            value = getattr(self, key)
+            if not (isinstance(value, (int, float)) and np.isfinite(value) and value > 0):
+                raise ValueError(f"{key}: must be a positive number of seconds, got {value!r}")
+        for key in ("controller_period_s", "control_period_s", "laser_period_s"):
+            steps = getattr(self, key) / self.time_step_s
+            if abs(steps - round(steps)) > 1e-9 or round(steps) < 1:
+                raise ValueError(f"{key}: {getattr(self, key)} s is not a whole number of {self.time_step_s} s steps")
+        if not callable(self.speed_mps) and not (isinstance(self.speed_mps, (int, float)) and self.speed_mps >= 0):
+            raise ValueError(f"speed_mps: expected a speed >= 0 or a function of time, got {self.speed_mps!r}")
+        if self.laser_noise_m < 0:
+            raise ValueError(f"laser_noise_m: must be >= 0, got {self.laser_noise_m!r}")
+
 
 @dataclass
 class Episode:

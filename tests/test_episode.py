@@ -60,3 +60,21 @@ def test_the_command_line_writes_a_parquet_log_and_a_plot(tmp_path):
     log = pd.read_parquet(tmp_path / "episode.parquet")
     assert list(MEASUREMENTS) == [c for c in log.columns if c in MEASUREMENTS]
     assert (tmp_path / "episode.png").read_bytes()[:4] == b"\x89PNG"
+
+
+@pytest.mark.parametrize("changes, message", [
+    ({"duration_s": 0.0}, "duration_s: must be a positive"),
+    ({"control_period_s": 0.0155}, "control_period_s: 0.0155 s is not a whole number"),
+    ({"speed_mps": -0.1}, "speed_mps: expected a speed >= 0"),
+    ({"laser_noise_m": -1.0}, "laser_noise_m"),
+])
+def test_a_bad_episode_config_names_the_key(changes, message):
+    with pytest.raises(ValueError, match=message):
+        EpisodeConfig(**changes)
+
+
+def test_an_unknown_course_or_gait_is_named():
+    with pytest.raises(ValueError, match="nowhere"):
+        run_episode(EpisodeConfig(course="nowhere", duration_s=0.1))
+    with pytest.raises(ValueError, match="gait: only 'biped'"):
+        run_episode(EpisodeConfig(gait="brachiation", duration_s=0.1))
