@@ -15,7 +15,7 @@ box of a few millimetres under one sole then makes the whole rigid body tilt
 by its height over the 0.12 m foot spacing (4 mm gives 0.03 rad), one sole
 carries all the weight on its edge and the body topples over that edge,
 the ankle strategy only turning the sole further. Over 1.5 m of 2-5 mm boxes,
-10 seeds: every episode fell at every speed without it, and 4, 1 and 1 in 10
+10 seeds: every episode fell at every speed without it, and 1, 4 and 3 in 10
 at 0.04, 0.08 and 0.12 m/s with it (docs/simulation.md).
 """
 
