@@ -14,25 +14,18 @@ The last line is JSON. Run: ``python benchmarks/decision.py``
 """
 
 import json
-import statistics
-import time
 
 import numpy as np
+from timing import per_call_s  # benchmarks/ is on the path when a script runs
 
 from falling_risk import paper_model
 from robot.locomotion import FallingRiskForecast, LocomotionLayer, LocomotionParameters
 
 
 def per_call_us(function, calls=2000, repeats=15):
-    """Median over ``repeats`` of the mean time of ``calls`` calls [us]."""
+    """Median time of one call [us], after one warm-up call."""
     function()
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        for _ in range(calls):
-            function()
-        times.append((time.perf_counter() - start) / calls * 1e6)
-    return statistics.median(times)
+    return per_call_s(function, calls, repeats) * 1e6
 
 
 def main():

@@ -16,10 +16,9 @@ Run: ``python benchmarks/risk.py``
 """
 
 import json
-import statistics
-import time
 
 import numpy as np
+from timing import per_call_s  # benchmarks/ is on the path when a script runs
 
 from falling_risk import paper_model
 from falling_risk.reference import ReferenceInference
@@ -36,17 +35,6 @@ def measurements(rng, n_rows, model):
 def wide_measurements(rng, n_rows, model):
     """Readings uniform in [0, 1.5 x_max] of the biped."""
     return rng.uniform(0, 1.5, (n_rows, 6)) * np.array(model.limits.x_max["biped"])
-
-
-def per_call_s(function, calls, repeats):
-    """Median over ``repeats`` of the mean time of ``calls`` back-to-back calls."""
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        for _ in range(calls):
-            function()
-        times.append((time.perf_counter() - start) / calls)
-    return statistics.median(times)
 
 
 def main():
