@@ -62,3 +62,24 @@ def test_foot_force_control_carries_it_over_low_boxes():
     stiff, _ = walk(0.08, 20.0, course, force_gain_m_per_n_s=0.0)
     assert controlled is None
     assert stiff is not None and stiff.kind == "fall"
+
+
+def test_the_swing_foot_lands_under_a_body_that_leans_sideways():
+    # Step adjustment: with the torso rolled 0.05 rad to the left (its left side
+    # down), the left swing foot is placed further left than with it upright.
+    soles_y = []
+    for roll_rad in (0.0, -0.05):
+        sim = Simulation([build_skeleton(load_course("flat").terrain())])
+        walker = BipedWalker(sim.robot)
+        sim.robot.skeleton.setPositions(walker.initial_positions(ground_z_m=0.001))
+        walker.planner.set_speed(0.08)
+        time_s, swing_s = 0.0, 0.0
+        while swing_s < 0.4:
+            targets, _, reference = walker.targets(time_s, (0.0, roll_rad))
+            swing_s += 0.002 if reference.stance == "right" else 0.0
+            time_s += 0.002
+        q = sim.robot.skeleton.getPositions()
+        q[sorted(sim.robot.dof.values())] = targets
+        sim.robot.skeleton.setPositions(q)
+        soles_y.append(sim.robot.soles["left"].getWorldTransform().translation()[1])
+    assert soles_y[1] - soles_y[0] > 0.015

@@ -17,6 +17,18 @@ carries all the weight on its edge and the body topples over that edge,
 the ankle strategy only turning the sole further. Over 1.5 m of 2-5 mm boxes,
 10 seeds: every episode fell at every speed without it, and 1, 4 and 3 in 10
 at 0.04, 0.08 and 0.12 m/s with it (docs/simulation.md).
+
+Why the sole compliance and the step adjustment: on 8-12 mm boxes a sole
+lands across a box edge or on a box corner and tilts, and the stiff body
+tilts with it until it topples over a sole edge, where no ankle torque is
+left. Three more feedbacks, from the sole force sensors and the IMU only:
+a landing sole turns its ankle to follow its measured pressure moment
+(Kajita's damping control) while the other sole still holds the body; a
+swing sole that touches down early stops descending; and the swing foot
+lands off its planned spot by the measured capture-point error, under the
+body that leans. Over 0.6 m of 8-12 mm boxes at 0.04 m/s, falls went from 9
+to 3 in 10 seeds with all three; in 5 seeds, 4 fell before, 5 with the step
+adjustment but no compliance, 3 with the compliance but no step adjustment.
 """
 
 from __future__ import annotations
@@ -24,11 +36,13 @@ from __future__ import annotations
 import numpy as np
 
 from robot.body import LEG_JOINTS, SIDES, Robot
+from robot.body_spec import ANKLE_HEIGHT_M, SOLE
 from robot.gait.lipm import LipmWalkPlanner
 from robot.kinematics import leg_inverse_kinematics, pelvis_position_for_cog_m
-from robot.sensors import sole_normal_forces_n
+from robot.sensors import CONTACT_FORCE_N, sole_normal_forces_n
 from robot.simulation import GRAVITY_MPS2
 
+_STEP_PERIOD_S = LipmWalkPlanner().step_period_s  # of the default timing
 #: Arm pose while walking: slightly spread so the hands clear the thighs [rad].
 ARM_POSE_RAD = {"shoulder_roll": 0.15, "elbow": -0.2}
 
@@ -50,26 +64,68 @@ class BipedWalker:
         error in the left-minus-right sole load (0 turns it off). The contact
         is rigid, so the loop needs this gain times the body mass to stay
         well below the force filter time: 3e-4 on unfiltered loads made the
-        robot bounce, its soles taking up to 2.7 body weights.
+        robot bounce, its soles taking up to 2.7 body weights. A swing sole
+        that senses the ground also stops following the plan's descent, so
+        that it does not push the body over on a box.
     force_return_s : float
         Time constant with which the leg-length difference relaxes to zero,
         so that it forgets a box once the sole has left it.
     force_filter_s : float
-        Low-pass time constant of the measured sole loads, which chatter
-        between 0 and 2 body weights from one 1 ms step to the next.
+        Low-pass time constant of the measured sole loads and pressure
+        moments, which chatter between 0 and 2 body weights from one 1 ms
+        step to the next.
+    ankle_damping_nm_s_per_rad : float
+        Sole compliance (Kajita's damping control; 0 turns it off): the swing
+        sole, and the sole that has just landed until the next single
+        support, turn their ankles at the rate of the sole's measured
+        pressure moment about its centre over this damping, so a sole that
+        lands across a box edge settles onto it while the other sole holds
+        the body. The stance sole of single support keeps its offset: there
+        the ankle torque is what balances the body.
+    ankle_return_s : float
+        Time constant with which a compliant sole's ankle offset relaxes to
+        zero, so that a lifted foot lands flat again.
+    step_gain : float
+        Step adjustment (0 turns it off): the swing foot lands beside its
+        planned spot by this gain x the lateral capture-point error read from
+        the torso's roll and roll rate (the body pivoting as one piece over
+        its stance sole), so that it lands under a body that leans. 2 made
+        it fall more often than 1.
+    step_shift_max_m : float
+        Largest outward shift of a landing; inward it is held to three
+        quarters of the gap between the soles, so that they never touch.
+    step_shift_s : float
+        Time constant with which the swing foot moves to its shifted landing.
+    rate_filter_s : float
+        Low-pass time constant of the tilt rate, a finite difference of the
+        measured tilt.
     """
 
     def __init__(self, robot: Robot, planner: LipmWalkPlanner | None = None, tilt_gain: float = 1.0,
-                 force_gain_m_per_n_s: float = 1e-4, force_return_s: float = 0.5, force_filter_s: float = 0.02):
+                 force_gain_m_per_n_s: float = 1e-4, force_return_s: float = 0.5, force_filter_s: float = 0.02,
+                 ankle_damping_nm_s_per_rad: float = 5.0, ankle_return_s: float = 0.5, step_gain: float = 1.0,
+                 step_shift_max_m: float = 0.05, step_shift_s: float = 0.1, rate_filter_s: float = 0.05):
         self.robot = robot
         self.planner = planner or LipmWalkPlanner()
         self.tilt_gain = tilt_gain
         self.force_gain_m_per_n_s = force_gain_m_per_n_s
         self.force_return_s = force_return_s
         self.force_filter_s = force_filter_s
+        self.ankle_damping_nm_s_per_rad = ankle_damping_nm_s_per_rad
+        self.ankle_return_s = ankle_return_s
+        self.step_gain = step_gain
+        self.step_shift_max_m = step_shift_max_m
+        self.step_shift_s = step_shift_s
+        self.rate_filter_s = rate_filter_s
         self._weight_n = robot.skeleton.getMass() * GRAVITY_MPS2
         self._load_difference_n = 0.0  # left minus right sole normal force, low-passed
         self._leg_difference_m = 0.0  # the left sole is raised by half of this, the right lowered
+        self._sole_moment_nm = {side: np.zeros(2) for side in SIDES}  # low-passed, (x, y) in the sole frame
+        self._ankle_offset_rad = {side: np.zeros(2) for side in SIDES}  # (pitch, roll)
+        self._swing_side: str | None = None  # the foot in the air in the last single support
+        self._step_shift_m = {side: np.zeros(3) for side in SIDES}
+        self._tilt_rad = np.zeros(2)
+        self._tilt_rate_rad_s = np.zeros(2)  # low-passed
         actuated = sorted(robot.dof.values())
         self._column = {name: actuated.index(index) for name, index in robot.dof.items()}
         self._legs = {side: [self._column[f"{side}_{j}"] for j in LEG_JOINTS] for side in SIDES}
@@ -78,6 +134,33 @@ class BipedWalker:
             for joint, angle in ARM_POSE_RAD.items():
                 self._pose[self._column[f"{side}_{joint}"]] = sign * angle if joint.endswith("roll") else angle
         self._previous: tuple[float, np.ndarray] | None = None
+
+    @classmethod
+    def from_robot(cls, robot: Robot, **kwargs) -> "BipedWalker":
+        """A walker that takes over a robot standing on its soles (after a transition).
+
+        The joint targets depend only on where the feet are planned relative
+        to the pelvis, so the plan needs no anchor in the world.
+        """
+        return cls(robot, **kwargs)
+
+    @property
+    def speed_mps(self) -> float:
+        """The speed [m/s] the next step takes."""
+        return self.planner.speed_mps
+
+    @property
+    def max_speed_mps(self) -> float:
+        return self.planner.max_speed_mps
+
+    def set_speed(self, speed_mps: float) -> None:
+        """The speed [m/s] of the next step (0: it is the last one, then the robot stands)."""
+        self.planner.set_speed(speed_mps)
+
+    @staticmethod
+    def step_length_m(speed_mps: float) -> float:
+        """How far [m] the biped advances per step, between two double supports, at ``speed_mps``."""
+        return speed_mps * _STEP_PERIOD_S
 
     def initial_positions(self, ground_z_m: float = 0.0) -> np.ndarray:
         """Generalised positions of the robot standing as the plan starts (pelvis free joint included)."""
@@ -98,30 +181,35 @@ class BipedWalker:
         ``tilt_rad`` is the torso's measured (pitch, roll).
         """
         reference = self.planner.reference(time_s)
+        dt_s = time_s - self._previous[0] if self._previous is not None else 0.0
         pelvis = pelvis_position_for_cog_m(reference.cog_position_m)
         correction = self.tilt_gain * np.asarray(tilt_rad)
         targets = self._pose.copy()
-        raise_m = self._foot_force_control(reference, time_s)
+        self._swing_side = {"left": "right", "right": "left"}.get(reference.stance, self._swing_side)
+        raise_m = self._foot_force_control(reference, dt_s)
+        self._sole_compliance(reference, dt_s)
+        self._step_adjustment(reference, dt_s, np.asarray(tilt_rad, dtype=float))
         for side, foot in (("left", reference.left_foot), ("right", reference.right_foot)):
-            sole = foot.position_m + [0.0, 0.0, raise_m[side]]
+            sole = foot.position_m + [0.0, 0.0, raise_m[side]] + self._step_shift_m[side]
             legs = leg_inverse_kinematics(side, pelvis, np.eye(3), sole, np.eye(3), clamp=True)
             if reference.stance in (side, "both"):
                 legs[4:6] += correction
+            legs[4:6] += self._ankle_offset_rad[side]
             targets[self._legs[side]] = legs
         rates = np.zeros_like(targets)
-        if self._previous is not None and time_s > self._previous[0]:
-            rates = (targets - self._previous[1]) / (time_s - self._previous[0])
+        if dt_s > 0:
+            rates = (targets - self._previous[1]) / dt_s
         self._previous = (time_s, targets)
         return targets, rates, reference
 
-    def _foot_force_control(self, reference, time_s: float) -> dict[str, float]:
+    def _foot_force_control(self, reference, dt_s: float) -> dict[str, float]:
         """Sole height offsets [m] per side that steer the measured load split towards the plan's.
 
         A sole that lands early on a box is overloaded against the plan and
-        is drawn up; one that meets the ground late, in a dip, carries less
+        is drawn up, and while the plan still has it in the air it stops
+        descending; one that meets the ground late, in a dip, carries less
         than its share in double support and is pushed down.
         """
-        dt_s = time_s - self._previous[0] if self._previous is not None else 0.0
         if self.force_gain_m_per_n_s > 0 and dt_s > 0:
             loads = sole_normal_forces_n(self.robot)
             measured_n = loads["left"] - loads["right"]
@@ -129,8 +217,69 @@ class BipedWalker:
             planned_n = (2 * _left_load_share(reference) - 1) * self._weight_n
             self._leg_difference_m += dt_s * (self.force_gain_m_per_n_s * (self._load_difference_n - planned_n)
                                               - self._leg_difference_m / self.force_return_s)
+            swing = self._swing_side
+            if reference.stance not in (swing, "both") and loads[swing] > CONTACT_FORCE_N:
+                descent_mps = max(-getattr(reference, f"{swing}_foot").velocity_mps[2], 0.0)
+                self._leg_difference_m += dt_s * descent_mps * (1.0 if swing == "left" else -1.0)
         half_m = self._leg_difference_m / 2
         return {"left": half_m, "right": -half_m}
+
+    def _sole_compliance(self, reference, dt_s: float) -> None:
+        """Turn the swing or just-landed ankle so that its sole's centre of pressure moves to the sole centre.
+
+        A moment towards the toe (+x) turns the toe up (ankle pitch down); one
+        towards the left edge (+y) turns the ankle roll up.
+        """
+        if self.ankle_damping_nm_s_per_rad <= 0 or dt_s <= 0:
+            return
+        blend = min(dt_s / self.force_filter_s, 1.0)
+        for side, moment_nm in _sole_pressure_moments_nm(self.robot).items():
+            self._sole_moment_nm[side] += blend * (moment_nm - self._sole_moment_nm[side])
+            if side != self._swing_side:
+                continue
+            mx, my = self._sole_moment_nm[side]
+            offset = self._ankle_offset_rad[side]
+            offset += dt_s * (np.array([-mx, my]) / self.ankle_damping_nm_s_per_rad - offset / self.ankle_return_s)
+
+    def _step_adjustment(self, reference, dt_s: float, tilt_rad: np.ndarray) -> None:
+        """Move the swing foot's landing sideways by the capture-point error of the leaning body.
+
+        Rolling over its stance sole as one piece, the body puts its COG
+        h x roll to the right of the plan, and its capture point
+        h x (roll + roll rate / omega), omega the LIPM's 1 / Tc. Sideways
+        only: the falls on boxes are sideways, and the walker pitches forward
+        by up to 0.03 rad on flat ground, which would lengthen every step.
+        """
+        if dt_s <= 0:
+            self._tilt_rad = tilt_rad
+            return
+        rate = (tilt_rad - self._tilt_rad) / dt_s
+        self._tilt_rad = tilt_rad
+        self._tilt_rate_rad_s += min(dt_s / self.rate_filter_s, 1.0) * (rate - self._tilt_rate_rad_s)
+        swing = self._swing_side
+        if self.step_gain == 0 or reference.stance in (swing, "both"):
+            return
+        capture_m = self.planner.cog_height_m * (tilt_rad + self._tilt_rate_rad_s / self.planner.omega_1_s)
+        inward_m = 0.75 * (self.planner.foot_spacing_m - SOLE.size_m[1])
+        lateral = (-inward_m, self.step_shift_max_m) if swing == "left" else (-self.step_shift_max_m, inward_m)
+        target = np.array([0.0, np.clip(-self.step_gain * capture_m[1], *lateral), 0.0])
+        shift = self._step_shift_m[swing]
+        shift += min(dt_s / self.step_shift_s, 1.0) * (target - shift)
+
+
+def _sole_pressure_moments_nm(robot: Robot) -> dict[str, np.ndarray]:
+    """Per sole, from its force sensor: normal force times the centre of pressure's (x, y) offset
+    from the sole's bottom centre, in the sole frame [N m].
+
+    Unlike the centre of pressure it goes smoothly to zero as the sole
+    unloads, so it can be filtered through touch-down and lift-off.
+    """
+    moments = {}
+    for side, sole in robot.soles.items():
+        wrench = sole.getParentJoint().getWrenchToChildBodyNode()  # [torque; force] in the sole frame
+        torque, force = wrench[:3], wrench[3:]
+        moments[side] = np.array([-ANKLE_HEIGHT_M * force[0] - torque[1], torque[0] - ANKLE_HEIGHT_M * force[1]])
+    return moments
 
 
 def _left_load_share(reference) -> float:
