@@ -39,15 +39,19 @@ class FallDetector:
         Pelvis height above the lowest limb end below which the robot is down
         (it stands at about 0.45 m).
     tilt_max_rad : float
-        Torso tilt beyond which it is falling (the biped stands upright; a
-        crawl pitches the trunk forward, so it needs a larger limit).
+        Torso tilt away from the posture the gait holds beyond which it is
+        falling (the biped holds its torso upright; the crawl pitches it
+        forward, and a transition moves between the two).
     """
 
     pelvis_height_min_m: float = 0.20
     tilt_max_rad: float = 1.0
 
-    def check(self, sim: Simulation) -> Event | None:
-        """The event that ends the episode now, or None."""
+    def check(self, sim: Simulation, tilt_reference_rad: float = 0.0) -> Event | None:
+        """The event that ends the episode now, or None.
+
+        ``tilt_reference_rad`` is the torso tilt the gait in use holds now.
+        """
         skeleton = sim.robot.skeleton
         positions, velocities = skeleton.getPositions(), skeleton.getVelocities()
         if not (np.isfinite(positions).all() and np.isfinite(velocities).all()):
@@ -61,8 +65,8 @@ class FallDetector:
         if height < self.pelvis_height_min_m:
             return Event("fall", sim.time_s, f"pelvis {height:.2f} m above the lowest limb end")
         tilt = torso_tilt_rad(robot)
-        if tilt > self.tilt_max_rad:
-            return Event("fall", sim.time_s, f"torso tilted {tilt:.2f} rad")
+        if abs(tilt - tilt_reference_rad) > self.tilt_max_rad:
+            return Event("fall", sim.time_s, f"torso tilted {tilt:.2f} rad (held at {tilt_reference_rad:.2f} rad)")
         allowed = {body.getName() for body in ends.values()}
         for a, b in sim.contacts():
             for body, other in ((a, b), (b, a)):

@@ -12,21 +12,23 @@ from scipy.spatial import ConvexHull, QhullError
 
 from robot import body_spec as spec
 from robot.body import Robot
-from robot.sensors import CONTACT_FORCE_N, sole_loads
+from robot.sensors import BOTTOM_Z_M, CONTACT_FORCE_N, limb_loads
 
-_CORNERS = np.array([[sx * spec.SOLE.size_m[0] / 2, sy * spec.SOLE.size_m[1] / 2, -spec.ANKLE_HEIGHT_M]
-                     for sx in (-1, 1) for sy in (-1, 1)])
+#: Corners of the bottom face of each kind of limb end, in its own frame [m].
+_CORNERS = {kind: np.array([[sx * box.size_m[0] / 2, sy * box.size_m[1] / 2, BOTTOM_Z_M[kind]]
+                            for sx in (-1, 1) for sy in (-1, 1)])
+            for kind, box in (("sole", spec.SOLE), ("hand", spec.HAND))}
 
 
 def support_margin_m(robot: Robot) -> float:
     """Signed distance [m] from the COG's ground projection to the edge of the support polygon.
 
-    Positive inside; the polygon is the convex hull of the loaded soles; NaN
-    with no sole loaded.
+    Positive inside; the polygon is the convex hull of the loaded limb ends
+    (soles, and hands on all fours); NaN with none loaded.
     """
-    loads = sole_loads(robot)
-    corners = [sole.getWorldTransform().multiply(c)[:2] for side, sole in robot.soles.items()
-               if loads[side][1] >= CONTACT_FORCE_N for c in _CORNERS]
+    loads = limb_loads(robot)
+    corners = [body.getWorldTransform().multiply(c)[:2] for name, body in robot.limb_ends().items()
+               if loads[name][1] >= CONTACT_FORCE_N for c in _CORNERS[name.split("_")[1]]]
     if not corners:
         return float("nan")
     try:

@@ -15,24 +15,36 @@ from robot.simulation import GRAVITY_MPS2
 
 #: A limb end carrying less than this normal force [N] is taken as unloaded.
 CONTACT_FORCE_N = 5.0
-_SOLE_BOTTOM_Z_M = -spec.ANKLE_HEIGHT_M  # the sole's bottom face in the sole frame
+#: The contact face of each kind of limb end, in its own frame [m]: its bottom.
+BOTTOM_Z_M = {"sole": -spec.ANKLE_HEIGHT_M, "hand": -spec.HAND.size_m[2]}
+
+
+def limb_loads(robot: Robot) -> dict[str, tuple[np.ndarray, float]]:
+    """Per limb end (``left_sole``, ``right_sole``, ``left_hand``, ``right_hand``):
+    (centre of pressure in the world [m], normal force [N]).
+
+    The centre of pressure is taken on the end's bottom face, NaN when the
+    end carries less than ``CONTACT_FORCE_N``.
+    """
+    loads = {}
+    for name, body in robot.limb_ends().items():
+        wrench = body.getParentJoint().getWrenchToChildBodyNode()  # [torque; force] in the end's frame
+        torque = wrench[:3]
+        force = wrench[3:] + body.getWorldTransform().rotation().T @ [0.0, 0.0, body.getMass() * GRAVITY_MPS2]
+        normal = force[2]  # along the bottom face's normal
+        if normal < CONTACT_FORCE_N:
+            loads[name] = (np.full(3, np.nan), max(normal, 0.0))
+            continue
+        z = BOTTOM_Z_M[name.split("_")[1]]
+        local = np.array([(z * force[0] - torque[1]) / normal, (torque[0] + z * force[1]) / normal, z])
+        loads[name] = (body.getWorldTransform().multiply(local), normal)
+    return loads
 
 
 def sole_loads(robot: Robot) -> dict[str, tuple[np.ndarray, float]]:
-    """Per sole: (centre of pressure in the world [m], normal force [N])."""
-    loads = {}
-    for side, sole in robot.soles.items():
-        wrench = sole.getParentJoint().getWrenchToChildBodyNode()  # [torque; force] in the sole frame
-        torque, force = wrench[:3], wrench[3:].copy()
-        force[2] += sole.getMass() * GRAVITY_MPS2
-        normal = force[2]
-        if normal < CONTACT_FORCE_N:
-            loads[side] = (np.full(3, np.nan), max(normal, 0.0))
-            continue
-        z = _SOLE_BOTTOM_Z_M
-        local = np.array([(z * force[0] - torque[1]) / normal, (torque[0] + z * force[1]) / normal, z])
-        loads[side] = (sole.getWorldTransform().multiply(local), normal)
-    return loads
+    """Per sole (``left``, ``right``): (centre of pressure [m], normal force [N]); see :func:`limb_loads`."""
+    loads = limb_loads(robot)
+    return {side: loads[f"{side}_sole"] for side in robot.soles}
 
 
 def sole_normal_forces_n(robot: Robot) -> dict[str, float]:
@@ -42,9 +54,12 @@ def sole_normal_forces_n(robot: Robot) -> dict[str, float]:
 
 
 def measured_zmp(robot: Robot) -> np.ndarray:
-    """The ZMP of the feet [m] (x, y): the force-weighted centre of pressure; NaN in flight."""
+    """The ZMP [m] (x, y): the force-weighted centre of pressure of the loaded limb ends; NaN in flight.
+
+    A biped's hands carry nothing, so for it this is the ZMP of the feet.
+    """
     points, forces = [], []
-    for cop, normal in sole_loads(robot).values():
+    for cop, normal in limb_loads(robot).values():
         if normal >= CONTACT_FORCE_N:
             points.append(cop[:2])
             forces.append(normal)
@@ -69,3 +84,16 @@ def torso_rate_rad_s(robot: Robot) -> float:
     """Norm of the torso's roll and pitch rate (the horizontal part of its angular velocity) [rad/s]."""
     omega = robot.torso.getAngularVelocity()  # world frame
     return float(np.hypot(omega[0], omega[1]))
+
+
+def limb_vertical_forces_n(robot: Robot) -> dict[str, float]:
+    """Per limb end (``left_sole``, ..., ``right_hand``): the vertical ground reaction [N].
+
+    The share of the weight each limb carries, whatever the angle at which
+    it meets the ground (for the log, and the crawl's force distribution).
+    """
+    loads = {}
+    for name, body in robot.limb_ends().items():
+        force = body.getWorldTransform().rotation() @ body.getParentJoint().getWrenchToChildBodyNode()[3:]
+        loads[name] = max(float(force[2]) + body.getMass() * GRAVITY_MPS2, 0.0)
+    return loads

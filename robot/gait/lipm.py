@@ -120,6 +120,11 @@ class WalkReference:
         """True with both feet down: a decision point of the locomotion layer."""
         return self.stance == "both"
 
+    @property
+    def torso_tilt_rad(self) -> float:
+        """The biped keeps its torso upright: the tilt x3 is measured from 0."""
+        return 0.0
+
 
 @dataclass(frozen=True)
 class _Pendulum:
