@@ -219,3 +219,90 @@ def pelvis_position_for_cog_m(cog_position_m) -> np.ndarray:
     array([0.1   , 0.    , 0.4988])
     """
     return np.asarray(cog_position_m, dtype=float) - [0.0, 0.0, COG_ABOVE_PELVIS_M]
+
+
+ARMS = LEGS
+#: Wrist axis above the bottom centre of the hand, the hand resting flat.
+WRIST_ABOVE_HAND_M = spec.HAND.size_m[2]
+
+
+def shoulder_position_m(arm: str, pelvis_position_m, pelvis_rotation, torso_rotation) -> np.ndarray:
+    """Where the shoulder joint of ``arm`` is in the world, from the pelvis pose and the torso's rotation."""
+    side = {"left": 1.0, "right": -1.0}.get(arm)
+    if side is None:
+        raise ValueError(f"arm: must be one of {ARMS}, got {arm!r}")
+    lumbar = np.asarray(pelvis_position_m) + np.asarray(pelvis_rotation) @ [0.0, 0.0, spec.LUMBAR_HEIGHT_M]
+    return lumbar + np.asarray(torso_rotation) @ [0.0, side * spec.SHOULDER_OFFSET_Y_M, spec.SHOULDER_HEIGHT_M]
+
+
+def arm_forward_kinematics(arm: str, shoulder_position_m, torso_rotation, joint_angles_rad):
+    """Hand pose (bottom centre position, rotation matrix) from the five arm angles.
+
+    Examples
+    --------
+    >>> position, rotation = arm_forward_kinematics("left", [0, 0.16, 0.6], np.eye(3), np.zeros(5))
+    >>> position.round(12)  # straight arm hanging: the hand 0.52 m below the shoulder
+    array([0.  , 0.16, 0.08])
+    """
+    pitch, roll, yaw, elbow, wrist = joint_angles_rad
+    upper = np.asarray(torso_rotation) @ rotation_y(pitch) @ rotation_x(roll) @ rotation_z(yaw)
+    forearm = upper @ rotation_y(elbow)
+    hand = forearm @ rotation_y(wrist)
+    wrist_position = (np.asarray(shoulder_position_m) + upper @ [0.0, 0.0, -spec.UPPER_ARM_LENGTH_M]
+                      + forearm @ [0.0, 0.0, -spec.FOREARM_LENGTH_M])
+    return wrist_position + hand @ [0.0, 0.0, -WRIST_ABOVE_HAND_M], hand
+
+
+def arm_inverse_kinematics(arm: str, shoulder_position_m, torso_rotation, hand_position_m,
+                           clamp: bool = False) -> np.ndarray:
+    """The five arm angles [rad] that put the hand of ``arm`` flat at ``hand_position_m`` (bottom centre).
+
+    The shoulder yaw stays 0, so the arm is a planar two-link chain turned by
+    the shoulder pitch and roll; the elbow bends backwards (as a human's on
+    all fours, elbow <= 0), and the wrist pitch levels the hand. With a
+    shoulder roll the hand keeps that roll (the arm has no wrist roll):
+    small while the hand is placed under its shoulder.
+
+    Parameters
+    ----------
+    arm : {"left", "right"}
+    shoulder_position_m : array_like
+        The shoulder joint (3,) in the world (:func:`shoulder_position_m`).
+    torso_rotation : array_like
+        The torso's rotation matrix (3, 3) in the world.
+    hand_position_m : array_like
+        Bottom centre of the hand (3,); the hand is taken as flat.
+    clamp : bool
+        When the wrist is out of the arm's reach, stretch the arm straight
+        towards it instead of raising.
+
+    Raises
+    ------
+    ValueError
+        When the wrist is out of reach (and ``clamp`` is False).
+
+    Examples
+    --------
+    >>> q = arm_inverse_kinematics("left", [0.0, 0.16, 0.5], np.eye(3), [0.1, 0.16, 0.05])
+    >>> position, rotation = arm_forward_kinematics("left", [0.0, 0.16, 0.5], np.eye(3), q)
+    >>> position.round(9).tolist(), bool(np.allclose(rotation, np.eye(3)))
+    ([0.1, 0.16, 0.05], True)
+    """
+    torso_rotation = np.asarray(torso_rotation)
+    wrist = np.asarray(hand_position_m, dtype=float) + [0.0, 0.0, WRIST_ABOVE_HAND_M]
+    d = torso_rotation.T @ (wrist - np.asarray(shoulder_position_m))  # torso frame
+    distance = float(np.linalg.norm(d))
+    l1, l2 = spec.UPPER_ARM_LENGTH_M, spec.FOREARM_LENGTH_M
+    if not clamp and not abs(l1 - l2) < distance <= l1 + l2 + _REACH_TOLERANCE_M:
+        raise ValueError(
+            f"{arm} arm: the wrist target is {distance:.4f} m from the shoulder, outside the arm's reach "
+            f"({abs(l1 - l2):.3f} m, {l1 + l2:.3f} m]"
+        )
+    elbow = -math.acos(min(max((distance**2 - l1**2 - l2**2) / (2 * l1 * l2), -1.0), 1.0))
+    a, b = -l2 * math.sin(elbow), -l1 - l2 * math.cos(elbow)  # the wrist in the upper arm's plane (x, z)
+    scale = min(distance, l1 + l2) / distance  # a clamped target: aim at it with the straight arm
+    roll = math.asin(min(max(-scale * d[1] / b, -1.0), 1.0))
+    pitch = math.atan2(d[0], d[2]) - math.atan2(a, b * math.cos(roll))
+    upper = torso_rotation @ rotation_y(pitch) @ rotation_x(roll)
+    wrist_pitch = math.atan2(upper[2, 0], upper[2, 2]) - elbow  # the hand's total pitch that levels it best
+    return np.array([pitch, roll, 0.0, elbow, wrist_pitch])

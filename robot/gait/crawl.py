@@ -1,0 +1,626 @@
+"""The intermittent crawl: a statically stable quadruped gait with force-controlled limb loads.
+
+The paper (Section II-B, Fig. 3(b)) moves one thing at a time: 1) left rear
+leg, 2) left front leg (the left hand), 3) the COG, 4) right rear leg, 5)
+right front leg, 6) the COG. :class:`CrawlWalker` does that on the robot's
+hands and soles, the trunk pitched forward.
+
+Balance
+-------
+The COG moves only while all four limbs are down (``shift_cog``). Before
+the two limbs of one side swing it goes to a point on the other side, a
+sway of ``sway_m`` from the limbs' centroid, where it lies inside both
+triangles of three supporting limbs that follow (about 35 mm from their
+edges with the default stance). So the gait is statically stable: its ZMP is
+the COG's ground projection, but for the small accelerations of a shift.
+
+Limb loads
+----------
+Four stiff position-servoed limbs on the ground are statically
+indeterminate (FACTS.md): a millimetre of error in one limb's height moves
+tens of newtons between the diagonals. The total load and its centre of
+pressure are fixed by gravity; the one free mode is the *twist*, the limb
+heights that are orthogonal to any rigid tilt or lift of the body. The
+force control moves the limbs along that mode only, at a rate proportional
+to the twist component of the error between the measured limb loads
+(normal forces from the four weld-joint force sensors, low-passed) and a
+planned distribution with the same total and centre of pressure. The plan
+is the most even distribution, and before a limb lifts its planned load
+ramps to zero (``unload``), so it leaves the ground unloaded.
+
+Attitude and COG
+----------------
+Position-servoed limbs give the trunk no attitude of its own: the limb
+heights the plan holds drift from the real ground with every landing (a
+limb lands wherever its force sensor reads ``touch_force_n``, a few mm off),
+and the trunk rolls by that error over the stance width. So the measured
+torso pitch and roll (IMU) slowly move the limb heights along the two tilt
+modes until the trunk holds the planned attitude; twist, tilts and lift
+are independent modes of the four heights, so the loops do not fight. The
+pelvis is placed for the COG of the body model in the commanded pose (the
+limbs stay put while the pelvis sways, so the COG moves only about 0.7 as
+far), and the hands are placed level (:func:`flat_hand_arm_angles_rad`),
+not on an edge.
+
+Stopping
+--------
+``set_speed(0.0)`` lets the cycle under way finish with moves that close
+the stagger between the sides (each limb then stands beside its partner, as
+in :class:`CrawlStance`), and a last shift brings the COG to the middle of
+the four limbs: the phase is then ``"standing"`` until a positive speed.
+
+Terrain
+-------
+The gait is blind: a swinging limb rises ``clearance_m`` above where it
+left the ground, moves forward, comes down to that height and then keeps
+lowering slowly until its force sensor reads ``touch_force_n``; that height
+is where it now stands. The body keeps its height and pitch over the plane
+through the four limb heights. So steps up and down, and boxes, are found by
+touch, as a real robot would, never from the simulator's terrain.
+
+Frames: the plan's x is forward, y left, z up, in the world's frame;
+``origin_m`` is the world point (the middle of the two soles, at ground
+height) where the walker takes the start stance to stand.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from robot.body import ARM_JOINTS, LEG_JOINTS, SIDES, Robot, build_robot
+from robot.body_spec import FOREARM_LENGTH_M, UPPER_ARM_LENGTH_M
+from robot.kinematics import (
+    WRIST_ABOVE_HAND_M,
+    leg_inverse_kinematics,
+    rotation_y,
+    shoulder_position_m,
+)
+from robot.sensors import BOTTOM_Z_M
+from robot.simulation import GRAVITY_MPS2
+
+LIMBS = ("left_rear", "left_front", "right_rear", "right_front")
+MOVE_LEFT_REAR, MOVE_LEFT_FRONT, SHIFT_COG, MOVE_RIGHT_REAR, MOVE_RIGHT_FRONT = (
+    "move_left_rear", "move_left_front", "shift_cog", "move_right_rear", "move_right_front"
+)
+#: The phase of a crawl that has stopped: all four limbs down in the nominal stance, the COG over their middle.
+STANDING = "standing"
+#: One crawl cycle, as the paper orders it.
+CYCLE = (MOVE_LEFT_REAR, MOVE_LEFT_FRONT, SHIFT_COG, MOVE_RIGHT_REAR, MOVE_RIGHT_FRONT, SHIFT_COG)
+#: Share of a cycle's period that each of its phases takes: a limb move, a COG shift.
+_MOVE_SHARE, _SHIFT_SHARE = 0.15, 0.20
+#: Parts of a limb move, as shares of its nominal time: unload, lift, carry forward, lower.
+_UNLOAD, _LIFT, _CARRY = 0.25, 0.20, 0.35
+
+
+@dataclass(frozen=True)
+class CrawlStance:
+    """The quadruped stance the crawl starts from and returns to between cycles.
+
+    Limb ends are given from the middle of the soles on the ground; the
+    pelvis pitch and lumbar pitch set the trunk (torso pitch = their sum).
+    The values come from a search over poses of this body: the COG about
+    halfway between soles and hands, and no self-collision in the stance or
+    with any limb lifted 70 mm and carried half a stride either way. The
+    stance is long because the soles must stay well behind the pelvis: with
+    them under it, a lifted thigh folds into the forward-pitched torso; with
+    the torso pitched less than about 1 rad the arms are nearly straight and
+    a hand carried forward no longer reaches the ground. So the torso
+    pitches 1.05 rad, past the 1.0 rad default fall limit of
+    ``robot.falls.FallDetector``: judge the crawl with a larger one.
+    """
+
+    pelvis_m: tuple[float, float] = (0.15, 0.30)  #: pelvis centre ahead of and above the soles' middle
+    pelvis_pitch_rad: float = 0.6
+    lumbar_pitch_rad: float = 0.45
+    sole_y_m: float = 0.06  #: soles left/right of the middle, as the biped stands
+    hand_x_m: float = 0.45  #: hands ahead of the soles
+    hand_y_m: float = 0.16  #: hands left/right of the middle, under the shoulders
+
+    def limb_ends_m(self) -> dict[str, np.ndarray]:
+        """Bottom centres of the four limb ends, soles' middle at the origin."""
+        return {
+            "left_rear": np.array([0.0, self.sole_y_m, 0.0]),
+            "right_rear": np.array([0.0, -self.sole_y_m, 0.0]),
+            "left_front": np.array([self.hand_x_m, self.hand_y_m, 0.0]),
+            "right_front": np.array([self.hand_x_m, -self.hand_y_m, 0.0]),
+        }
+
+
+@dataclass(frozen=True)
+class CrawlReference:
+    """What the crawl plans at one instant (the counterpart of the biped's ``WalkReference``).
+
+    ``phase`` is one of :data:`CYCLE` or :data:`STANDING`; ``stance`` is
+    the set of supporting limbs; ``step_index`` counts limb moves; ``swing``
+    names the moving limb, or is None; ``torso_tilt_rad`` is the planned
+    angle between the torso's up axis and vertical (about 1.05 rad, more on
+    a downhill plane), against which a fall detector judges the real tilt.
+    """
+
+    time_s: float
+    phase: str
+    step_index: int
+    stance: frozenset
+    swing: str | None
+    cog_position_m: np.ndarray
+    zmp_m: np.ndarray
+    torso_tilt_rad: float
+
+    @property
+    def is_double_support(self) -> bool:
+        """True during a COG shift or standing: all four limbs down, a decision point of the locomotion layer."""
+        return self.phase in (SHIFT_COG, STANDING)
+
+
+def limb_normal_forces_n(robot: Robot) -> dict[str, float]:
+    """Per limb (see :data:`LIMBS`): the vertical ground reaction [N] its force sensor reads.
+
+    The weld joint transmits the wrench to the limb end; adding the end's own
+    weight gives the ground reaction, quasi-statically.
+    """
+    ends = {f"{side}_rear": robot.soles[side] for side in SIDES} | {f"{side}_front": robot.hands[side] for side in SIDES}
+    forces = {}
+    for limb, body in ends.items():
+        force = body.getWorldTransform().rotation() @ body.getParentJoint().getWrenchToChildBodyNode()[3:]
+        forces[limb] = max(float(force[2]) + body.getMass() * GRAVITY_MPS2, 0.0)
+    return forces
+
+
+def _smooth(u: float) -> float:
+    """Minimum-jerk blend from 0 to 1 over u in [0, 1]."""
+    u = min(max(u, 0.0), 1.0)
+    return u * u * u * (10 - 15 * u + 6 * u * u)
+
+
+def _smooth_acceleration(u: float) -> float:
+    """Second derivative of :func:`_smooth` with respect to u."""
+    u = min(max(u, 0.0), 1.0)
+    return 60 * u - 180 * u * u + 120 * u * u * u
+
+
+def _frame(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Orthonormal frame (columns) with its x along ``a`` and its y along a x b."""
+    x = a / np.linalg.norm(a)
+    y = np.cross(a, b)
+    y /= np.linalg.norm(y)
+    return np.column_stack([x, y, np.cross(x, y)])
+
+
+def flat_hand_arm_angles_rad(shoulder_m, torso_rotation, hand_m) -> np.ndarray:
+    """The five arm angles [rad] that put the hand's bottom centre at ``hand_m`` *and* its bottom level.
+
+    ``robot.kinematics.arm_inverse_kinematics`` keeps the shoulder yaw at 0,
+    so a hand away from under its shoulder keeps the shoulder's roll (0.1-0.2
+    rad in a sway) and stands on an edge: the load then rocks between the
+    diagonals. Here the yaw levels it. In the upper arm's frame the
+    shoulder-wrist vector and the hand's up axis both lie in the elbow's
+    plane: the elbow fixes the first, the angle between them (the same in the
+    torso frame) the hand's pitch in that plane, and the rotation that maps
+    both pairs onto each other is the shoulder's (pitch, roll, yaw). Of the
+    two solutions the one with the smaller yaw is taken.
+    """
+    torso_rotation = np.asarray(torso_rotation)
+    d = torso_rotation.T @ (np.asarray(hand_m, dtype=float) + [0.0, 0.0, WRIST_ABOVE_HAND_M] - shoulder_m)
+    up = torso_rotation.T @ [0.0, 0.0, 1.0]
+    l1, l2 = UPPER_ARM_LENGTH_M, FOREARM_LENGTH_M
+    distance = min(float(np.linalg.norm(d)), l1 + l2)  # out of reach: the straight arm aims at it
+    elbow = -math.acos(min(max((distance**2 - l1**2 - l2**2) / (2 * l1 * l2), -1.0), 1.0))
+    wrist = np.array([-l2 * math.sin(elbow), 0.0, -l1 - l2 * math.cos(elbow)])  # in the upper arm's frame
+    angle = math.acos(min(max(float(d @ up) / float(np.linalg.norm(d)), -1.0), 1.0))
+    best = None
+    for hand_pitch in (math.atan2(wrist[0], wrist[2]) + angle, math.atan2(wrist[0], wrist[2]) - angle):
+        shoulder = _frame(d, up) @ _frame(wrist, np.array([math.sin(hand_pitch), 0.0, math.cos(hand_pitch)])).T
+        # shoulder = Ry(pitch) Rx(roll) Rz(yaw)
+        angles = np.array([math.atan2(shoulder[0, 2], shoulder[2, 2]), math.asin(min(max(-shoulder[1, 2], -1.0), 1.0)),
+                           math.atan2(shoulder[1, 0], shoulder[1, 1]), elbow, hand_pitch - elbow])
+        if best is None or abs(angles[2]) < abs(best[2]):
+            best = angles
+    return best
+
+
+def whole_body_targets(robot: Robot, pelvis_m, pelvis_pitch_rad: float, lumbar_pitch_rad: float,
+                       limb_ends_m: dict[str, np.ndarray], arm_pose_rad: dict[str, np.ndarray] | None = None
+                       ) -> np.ndarray:
+    """Servo targets [rad] (actuated DOF order) for a trunk pose and the limb ends placed flat.
+
+    ``limb_ends_m`` maps limb names (:data:`LIMBS`) to bottom-centre
+    positions; the legs are always placed, the arms (hands level, see
+    :func:`flat_hand_arm_angles_rad`) unless
+    ``arm_pose_rad`` gives their five angles per side instead.
+    """
+    actuated = sorted(robot.dof.values())
+    column = {name: actuated.index(index) for name, index in robot.dof.items()}
+    targets = np.zeros(len(actuated))
+    pelvis_rotation = rotation_y(pelvis_pitch_rad)
+    torso_rotation = rotation_y(pelvis_pitch_rad + lumbar_pitch_rad)
+    targets[column["lumbar_pitch"]] = lumbar_pitch_rad
+    for side in SIDES:
+        legs = leg_inverse_kinematics(side, pelvis_m, pelvis_rotation, limb_ends_m[f"{side}_rear"], np.eye(3),
+                                      clamp=True)
+        targets[[column[f"{side}_{j}"] for j in LEG_JOINTS]] = legs
+        if arm_pose_rad is not None:
+            arms = arm_pose_rad[side]
+        else:
+            shoulder = shoulder_position_m(side, pelvis_m, pelvis_rotation, torso_rotation)
+            arms = flat_hand_arm_angles_rad(shoulder, torso_rotation, limb_ends_m[f"{side}_front"])
+        targets[[column[f"{side}_{j}"] for j in ARM_JOINTS]] = arms
+    return targets
+
+
+def stance_positions(robot: Robot, stance: CrawlStance, origin_m=(0.0, 0.0, 0.0)) -> np.ndarray:
+    """Generalised positions (pelvis free joint included) of ``stance`` with the soles' middle at ``origin_m``."""
+    origin = np.asarray(origin_m, dtype=float)
+    pelvis = origin + [stance.pelvis_m[0], 0.0, stance.pelvis_m[1]]
+    ends = {limb: origin + end for limb, end in stance.limb_ends_m().items()}
+    q = np.zeros(robot.skeleton.getNumDofs())
+    q[sorted(robot.dof.values())] = whole_body_targets(robot, pelvis, stance.pelvis_pitch_rad,
+                                                       stance.lumbar_pitch_rad, ends)
+    q[1] = stance.pelvis_pitch_rad  # the free joint's rotation vector: a pitch about y
+    q[3:6] = pelvis
+    return q
+
+
+def stance_cog_offset_m(stance: CrawlStance) -> np.ndarray:
+    """COG minus pelvis centre [m] in ``stance``, from the body model."""
+    model = build_robot()
+    q = stance_positions(model, stance)
+    model.skeleton.setPositions(q)
+    return model.skeleton.getCOM() - q[3:6]
+
+
+def _load_plans(points_m: np.ndarray, total_n: float, centre_m: np.ndarray, lifting: int | None):
+    """Limb loads [N] with this total and centre of pressure: the most even, or with ``lifting`` unloaded.
+
+    Returns (even, lifting-unloaded or None, twist): ``twist`` is the unit
+    vector of limb heights that changes no total and no moment.
+    """
+    a = np.vstack([np.ones(len(points_m)), points_m[:, 0], points_m[:, 1]])
+    b = total_n * np.array([1.0, centre_m[0], centre_m[1]])
+    even = a.T @ np.linalg.solve(a @ a.T, b)
+    unloaded = None
+    if lifting is not None:
+        keep = [i for i in range(len(points_m)) if i != lifting]
+        unloaded = np.zeros(len(points_m))
+        unloaded[keep] = np.linalg.solve(a[:, keep], b)
+    twist = np.linalg.svd(a)[2][-1]
+    return even, unloaded, twist
+
+
+class CrawlWalker:
+    """Joint targets for the intermittent crawl, in the interface of ``BipedWalker``.
+
+    Parameters
+    ----------
+    robot : Robot
+    speed_mps : float
+        Average forward speed, in [0, :attr:`max_speed_mps`]; a cycle of
+        ``stride_m`` lasts stride / speed. 0 stands (see :meth:`set_speed`).
+    stride_m : float
+        How far every limb, and the body, move per cycle (the first side half
+        as far after standing, to stagger the sides).
+    clearance_m : float
+        How far a swinging limb rises above where it left the ground: above
+        the paper's 50 mm steps, so it clears them blind.
+    sway_m : float
+        Sideways COG shift off the limbs' centroid, towards the side that
+        stays down.
+    cog_ahead_m : float
+        Where the COG goes along x at a shift, ahead of the centroid of the
+        limbs as they will stand at mid-cycle.
+    stance : CrawlStance
+    origin_m : array_like
+        The world point (x, y, ground z) where the walker takes the middle of
+        the two soles of ``stance`` to be at its start: the plan's limb ends
+        and pelvis are laid out from it. Use :meth:`from_robot` to take it
+        from where the robot stands.
+    force_gain_m_per_n_s : float
+        Rate of the twist of the limb heights per newton of twist in the load
+        error (0 turns the load control off).
+    force_filter_s : float
+        Low-pass time constant of the measured limb loads, which chatter
+        from one physics step to the next on rigid contacts.
+    touch_force_n : float
+        A lowering limb has landed once its load reaches this.
+    search_speed_mps, search_depth_m : float
+        How fast a limb that has not yet landed keeps lowering, and how far
+        below its lift-off height it gives up (and stands where it is).
+    body_filter_s : float
+        Time constant with which the body's height and pitch follow the
+        plane through the limb heights.
+    attitude_return_s : float
+        Time constant with which the limb heights tilt the trunk back to the
+        planned pitch and roll, from the measured ones (inf turns it off).
+    """
+
+    #: The default stride [m]; a decision point comes every half stride.
+    STRIDE_M = 0.10
+    #: The highest speed [m/s] the crawl takes (the locomotion layer commands up to 0.0375 m/s).
+    max_speed_mps = 0.05
+
+    def __init__(self, robot: Robot, speed_mps: float = 0.025, stride_m: float = STRIDE_M, clearance_m: float = 0.07,
+                 sway_m: float = 0.06, cog_ahead_m: float = -0.03, stance: CrawlStance = CrawlStance(),
+                 origin_m=(0.0, 0.0, 0.0), force_gain_m_per_n_s: float = 5e-7, force_filter_s: float = 0.02,
+                 touch_force_n: float = 15.0, search_speed_mps: float = 0.05, search_depth_m: float = 0.08,
+                 body_filter_s: float = 0.5, attitude_return_s: float = 5.0):
+        self.robot = robot
+        self.stride_m = stride_m
+        self.clearance_m = clearance_m
+        self.sway_m = sway_m
+        self.cog_ahead_m = cog_ahead_m
+        self.stance = stance
+        self.origin_m = np.asarray(origin_m, dtype=float)
+        self.force_gain_m_per_n_s = force_gain_m_per_n_s
+        self.force_filter_s = force_filter_s
+        self.touch_force_n = touch_force_n
+        self.search_speed_mps = search_speed_mps
+        self.search_depth_m = search_depth_m
+        self.body_filter_s = body_filter_s
+        self.attitude_return_s = attitude_return_s
+        self._pace_mps = speed_mps if speed_mps > 0 else self.max_speed_mps / 2  # of the phase timing
+        self._weight_n = robot.skeleton.getMass() * GRAVITY_MPS2
+        self._cog_offset_m = stance_cog_offset_m(stance)  # COG minus pelvis, of the model in the target pose
+        self._model = build_robot()  # the body model, posed in the joint targets (as a robot's encoders report)
+        self._ends = {limb: self.origin_m + end for limb, end in stance.limb_ends_m().items()}
+        self._pelvis_m = self.origin_m + [stance.pelvis_m[0], 0.0, stance.pelvis_m[1]]
+        self._ground_z_m = self.origin_m[2]  # of the body: the limb-height plane under the pelvis
+        self._ground_slope = 0.0  # of that plane along x
+        self._loads_n = dict.fromkeys(LIMBS, 0.0)
+        self._phase = len(CYCLE) - 1  # index into CYCLE: the crawl starts with a COG shift
+        self._step_index = 0
+        self._move: dict | None = None  # the limb move under way
+        self._shift: tuple[np.ndarray, np.ndarray] | None = None
+        self._closing = False  # the coming moves close the stagger, to stand
+        self._to_stand = False  # the shift under way ends in STANDING
+        self._standing = False
+        self._previous: tuple[float, np.ndarray] | None = None
+        self.set_speed(speed_mps)
+        self._start_shift(0.0)
+
+    @classmethod
+    def from_robot(cls, robot: Robot, **kwargs) -> CrawlWalker:
+        """A walker whose ``origin_m`` is the middle of the robot's two soles now, at their bottom's height.
+
+        For taking over from a transition that ends in the crawl stance:
+        the plan then starts where the robot stands, without a jump.
+        """
+        bottoms = [sole.getWorldTransform().multiply([0.0, 0.0, BOTTOM_Z_M["sole"]]) for sole in robot.soles.values()]
+        return cls(robot, origin_m=np.mean(bottoms, axis=0), **kwargs)
+
+    # --- interface -----------------------------------------------------------------------------
+    @staticmethod
+    def step_length_m(speed_mps: float) -> float:
+        """How far [m] the robot advances between two decision points (COG shifts) at ``speed_mps``.
+
+        Half the default stride at any speed that crawls (the speed sets the
+        time between them), 0 standing.
+        """
+        return CrawlWalker.STRIDE_M / 2 if speed_mps > 0 else 0.0
+
+    @property
+    def step_period_s(self) -> float:
+        """Time [s] between two decision points at the current pace (half a cycle)."""
+        return self.stride_m / (2 * self._pace_mps)
+
+    def set_speed(self, speed_mps: float) -> None:
+        """The average speed [m/s] from the next phase on; 0 finishes the cycle into :data:`STANDING`.
+
+        Given during a COG shift, a stop (or a restart before the stop's
+        last shift ends) re-plans that shift from where the COG is.
+        """
+        if not (math.isfinite(speed_mps) and 0 <= speed_mps <= self.max_speed_mps):
+            raise ValueError(f"speed_mps: must be in [0, {self.max_speed_mps:g}] m/s, got {speed_mps!r}")
+        self.speed_mps = float(speed_mps)
+        if speed_mps > 0:
+            self._pace_mps = self.speed_mps
+        stopping = speed_mps == 0
+        if self._shift is not None and self._previous is not None and stopping != self._closing:
+            self._start_shift(self._previous[0])
+
+    def initial_positions(self, ground_z_m: float = 0.0) -> np.ndarray:
+        """Generalised positions of the start stance (pelvis free joint included), ground at ``ground_z_m``."""
+        return stance_positions(self.robot, self.stance, self.origin_m + [0.0, 0.0, ground_z_m - self.origin_m[2]])
+
+    def limb_loads_n(self) -> dict[str, float]:
+        """The filtered normal force [N] on each limb (:data:`LIMBS`), as the load control sees it."""
+        return dict(self._loads_n)
+
+    def targets(self, time_s: float, tilt_rad=(0.0, 0.0)):
+        """(joint targets [rad], joint rates [rad/s], reference) at ``time_s``.
+
+        ``tilt_rad`` is the torso's measured (pitch, roll) from the IMU.
+        """
+        dt_s = time_s - self._previous[0] if self._previous is not None else 0.0
+        self._read_loads(dt_s)
+        self._advance(time_s)
+        u = (time_s - self._phase_start_s) / self._phase_duration_s
+        phase = STANDING if self._standing else CYCLE[self._phase]
+        cog_xy, cog_acceleration = self._cog_plan(u)
+        swing = self._move["limb"] if self._move is not None else None
+        if swing is not None and not self._move["landed"]:
+            self._ends[swing] = self._swing_position(time_s, u)
+        unload = self._move["limb"] if self._move is not None and u < _UNLOAD else None
+        stance = frozenset(LIMBS) if swing is None or u < _UNLOAD or self._move["landed"] else frozenset(
+            set(LIMBS) - {swing})
+        pitch = self.stance.pelvis_pitch_rad - math.atan(self._ground_slope)
+        torso_tilt = pitch + self.stance.lumbar_pitch_rad
+        height_m = self.stance.pelvis_m[1] + self._cog_offset_m[2]
+        zmp_xy = cog_xy - cog_acceleration * height_m / GRAVITY_MPS2
+        if dt_s > 0:
+            if len(stance) == 4:
+                self._control_loads(dt_s, unload, min(u / _UNLOAD, 1.0) if unload else 0.0)
+            self._control_attitude(dt_s, tilt_rad, torso_tilt, stance)
+        self._follow_ground(dt_s)
+        pelvis = np.array([*(cog_xy - self._cog_offset_m[:2]),
+                           self._ground_z_m + self.stance.pelvis_m[1]])
+        targets = whole_body_targets(self.robot, pelvis, pitch, self.stance.lumbar_pitch_rad, self._ends)
+        self._update_cog_model(pelvis, pitch, targets)
+        rates = np.zeros_like(targets)
+        if dt_s > 0:
+            rates = (targets - self._previous[1]) / dt_s
+        self._previous = (time_s, targets)
+        cog = np.append(cog_xy, self._ground_z_m + height_m)
+        zmp = np.append(zmp_xy, self._ground_z_m)
+        return targets, rates, CrawlReference(time_s, phase, self._step_index, stance, swing, cog, zmp, torso_tilt)
+
+    # --- phases --------------------------------------------------------------------------------
+    def _advance(self, time_s: float) -> None:
+        """Start the next phase once this one's time is up (and a moving limb has landed)."""
+        if self._standing:
+            if self.speed_mps > 0:
+                self._standing = False
+                self._start_shift(time_s)
+            return
+        if time_s < self._phase_start_s + self._phase_duration_s:
+            return
+        if self._move is not None and not self._move["landed"]:
+            return
+        if self._shift is not None:
+            self._cog_plan(1.0)  # the body where the shift ends
+            self._shift = None
+            if self._to_stand:
+                self._standing = True
+                return
+        self._phase = (self._phase + 1) % len(CYCLE)
+        if CYCLE[self._phase] == SHIFT_COG:
+            self._move = None
+            self._start_shift(time_s)
+            return
+        self._step_index += 1
+        limb = CYCLE[self._phase].removeprefix("move_")
+        start = self._ends[limb].copy()
+        self._move = {"limb": limb, "start": start, "target_x": self._move_target_x(limb), "landed": False}
+        self._phase_start_s = time_s
+        self._phase_duration_s = _MOVE_SHARE * self.stride_m / self._pace_mps
+
+    def _start_shift(self, time_s: float) -> None:
+        """Plan the COG shift that starts at ``time_s`` (``self._phase`` is a shift): see :meth:`_shift_target`."""
+        self._closing = self.speed_mps == 0
+        self._to_stand = self._closing and self._in_nominal_stance()
+        self._shift = (self._cog_now(), self._shift_target())
+        self._phase_start_s = time_s
+        self._phase_duration_s = _SHIFT_SHARE * self.stride_m / self._pace_mps
+
+    def _in_nominal_stance(self) -> bool:
+        """True when each limb stands beside its partner on the other side (within a millimetre)."""
+        return all(abs(self._ends[f"left_{kind}"][0] - self._ends[f"right_{kind}"][0]) < 1e-3
+                   for kind in ("rear", "front"))
+
+    def _move_target_x(self, limb: str) -> float:
+        """Where ``limb`` is carried: half a stride ahead of its partner, or beside it when closing to stand."""
+        side, kind = limb.split("_")
+        partner = self._ends[f"{'right' if side == 'left' else 'left'}_{kind}"][0]
+        return max(partner + (0.0 if self._closing else self.stride_m / 2), self._ends[limb][0])
+
+    def _shift_target(self) -> np.ndarray:
+        """Where the COG (x, y) goes in the shift planned now.
+
+        Standing: the middle of the four limbs. Otherwise the centroid of the
+        limbs as they will stand half-way through the coming moves (each of
+        the two moving limbs half-way to its target), moved ``cog_ahead_m``
+        forward and ``sway_m`` towards the side that stays down.
+        """
+        ends = {limb: end[:2].copy() for limb, end in self._ends.items()}
+        if self._to_stand:
+            return np.mean(list(ends.values()), axis=0)
+        side = CYCLE[(self._phase + 1) % len(CYCLE)].removeprefix("move_").split("_")[0]
+        for limb in ends:
+            if limb.startswith(side):
+                ends[limb][0] += (self._move_target_x(limb) - ends[limb][0]) / 2
+        return np.mean(list(ends.values()), axis=0) + [self.cog_ahead_m, -self.sway_m if side == "left" else self.sway_m]
+
+    def _cog_now(self) -> np.ndarray:
+        """The planned COG (x, y) where the body stands between shifts."""
+        return self._pelvis_m[:2] + self._cog_offset_m[:2]
+
+    def _cog_plan(self, u: float) -> tuple[np.ndarray, np.ndarray]:
+        """Planned COG (x, y) and its acceleration at fraction ``u`` of the phase."""
+        if self._shift is None:
+            return self._cog_now(), np.zeros(2)
+        start, end = self._shift
+        cog = start + _smooth(u) * (end - start)
+        self._pelvis_m[:2] = cog - self._cog_offset_m[:2]
+        acceleration = _smooth_acceleration(u) * (end - start) / self._phase_duration_s**2
+        return cog, acceleration
+
+    def _swing_position(self, time_s: float, u: float) -> np.ndarray:
+        """The moving limb's end: unload, lift, carry forward, lower, then feel for the ground."""
+        move = self._move
+        start = move["start"]
+        rise = _smooth((u - _UNLOAD) / _LIFT) - _smooth((u - _UNLOAD - _LIFT - _CARRY) / (1 - _UNLOAD - _LIFT - _CARRY))
+        overtime_s = max(time_s - self._phase_start_s - self._phase_duration_s, 0.0)
+        z = start[2] + self.clearance_m * rise - self.search_speed_mps * overtime_s
+        x = start[0] + _smooth((u - _UNLOAD - _LIFT) / _CARRY) * (move["target_x"] - start[0])
+        lowering = u > _UNLOAD + _LIFT + _CARRY
+        if lowering and (self._raw_loads_n[move["limb"]] >= self.touch_force_n or z <= start[2] - self.search_depth_m):
+            move["landed"] = True
+        return np.array([x, start[1], z])
+
+    # --- sensing and control -------------------------------------------------------------------
+    def _update_cog_model(self, pelvis_m: np.ndarray, pitch_rad: float, targets: np.ndarray) -> None:
+        """The COG's offset from the pelvis in the pose just commanded, for the next pelvis placement.
+
+        The limbs stay on the ground while the pelvis moves, so the COG
+        moves less than the pelvis (about 0.7 of a sideways sway): a fixed
+        offset would leave the real COG centimetres short of the plan.
+        """
+        q = np.zeros(self._model.skeleton.getNumDofs())
+        q[sorted(self._model.dof.values())] = targets
+        q[1], q[3:6] = pitch_rad, pelvis_m
+        self._model.skeleton.setPositions(q)
+        self._cog_offset_m = self._model.skeleton.getCOM() - pelvis_m
+
+    def _read_loads(self, dt_s: float) -> None:
+        measured = self._raw_loads_n = limb_normal_forces_n(self.robot)
+        blend = min(dt_s / self.force_filter_s, 1.0) if dt_s > 0 else 1.0
+        for limb in LIMBS:
+            self._loads_n[limb] += blend * (measured[limb] - self._loads_n[limb])
+
+    def _measured_cop(self) -> np.ndarray | None:
+        """The limb loads' centre (x, y) at the planned limb ends, which the load plan keeps; None off the ground."""
+        loads = np.array([self._loads_n[limb] for limb in LIMBS])
+        if loads.sum() < self._weight_n / 2:
+            return None
+        return loads @ np.array([self._ends[limb][:2] for limb in LIMBS]) / loads.sum()
+
+    def _control_loads(self, dt_s: float, lifting: str | None, unload_share: float) -> None:
+        """Twist the four limb heights toward the planned load distribution (see the module docstring)."""
+        centre = self._measured_cop()
+        if self.force_gain_m_per_n_s <= 0 or centre is None:  # not standing on its limbs: nothing to distribute
+            return
+        loads = np.array([self._loads_n[limb] for limb in LIMBS])
+        points = np.array([self._ends[limb][:2] for limb in LIMBS])
+        even, unloaded, twist = _load_plans(points, loads.sum(), centre, LIMBS.index(lifting) if lifting else None)
+        planned = even if unloaded is None else even + unload_share * (unloaded - even)
+        push = self.force_gain_m_per_n_s * dt_s * float(twist @ (planned - loads))
+        for limb, component in zip(LIMBS, twist):
+            self._ends[limb][2] -= push * component
+
+    def _control_attitude(self, dt_s: float, tilt_rad, torso_tilt_rad: float, stance: frozenset) -> None:
+        """Tilt the supporting limbs' heights so that the measured torso (pitch, roll) goes to (planned, 0).
+
+        A limb end at (x, y) from the stance's middle rises by roll * y - pitch * x
+        when the body rolls and pitches on the ground; the planned heights take
+        that up, so the body levels (see the module docstring).
+        """
+        if not math.isfinite(self.attitude_return_s):
+            return
+        pitch_error, roll_error = tilt_rad[0] - torso_tilt_rad, tilt_rad[1]
+        middle = np.mean([self._ends[limb][:2] for limb in stance], axis=0)
+        blend = dt_s / self.attitude_return_s
+        for limb in stance:
+            x, y = self._ends[limb][:2] - middle
+            self._ends[limb][2] += blend * (roll_error * y - pitch_error * x)
+
+    def _follow_ground(self, dt_s: float) -> None:
+        """Low-pass the body's ground height and slope toward the plane through the four limb heights."""
+        heights = {limb: (self._move["start"][2] if self._move and limb == self._move["limb"] and
+                          not self._move["landed"] else end[2]) for limb, end in self._ends.items()}
+        a = np.array([[1.0, *self._ends[limb][:2]] for limb in LIMBS])
+        level, slope, _ = np.linalg.lstsq(a, np.array([heights[limb] for limb in LIMBS]), rcond=None)[0]
+        pelvis_x = self._pelvis_m[0]
+        blend = min(dt_s / self.body_filter_s, 1.0) if dt_s > 0 else 0.0
+        self._ground_z_m += blend * (level + slope * pelvis_x - self._ground_z_m)
+        self._ground_slope += blend * (slope - self._ground_slope)

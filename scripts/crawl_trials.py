@@ -1,0 +1,96 @@
+"""Multi-seed trials of the quadruped crawl (robot.gait.crawl) on flat ground, steps and rough boxes.
+
+Physics at 1 ms, the controller every 2 ms, falls from ``robot.falls`` judged
+against the crawl's planned torso tilt. One process, one episode at a time.
+Run ``python scripts/crawl_trials.py --help``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+
+from robot.course import Course
+from robot.falls import FallDetector
+from robot.gait.crawl import LIMBS, CrawlWalker
+from robot.sensors import measured_zmp, torso_pitch_roll_rad
+from robot.simulation import Simulation
+from robot.terrain import Flat, RoughGround, Steps, build_skeleton
+
+COURSES = {
+    "flat": lambda seed: Course("flat", (Flat(3.0),), goal_m=3.0),
+    "steps": lambda seed: Course("steps", (Flat(0.8), Steps((0.05, -0.05), (0.3, 0.3)), Flat(1.0)), goal_m=2.4),
+    "rough": lambda seed: Course("rough", (Flat(0.5), RoughGround(1.5, height_range_m=(0.008, 0.012),
+                                                                    size_range_m=(0.10, 0.25),
+                                                                    density_per_m2=20.0, seed=seed), Flat(1.0)),
+                                 goal_m=3.0),
+}
+
+
+def trial(course: str, speed_mps: float, seed: int = 0, distance_m: float = 2.5, max_s: float | None = None,
+          **walker_kwargs) -> dict:
+    """Crawl ``distance_m`` (COG) on ``course``; a summary of outcome, attitude, loads and COG tracking.
+
+    ``walker_kwargs`` go to :class:`CrawlWalker`.
+    """
+    terrain = COURSES[course](seed).terrain()
+    sim = Simulation([build_skeleton(terrain)])
+    walker = CrawlWalker(sim.robot, speed_mps=speed_mps, **walker_kwargs)
+    sim.robot.skeleton.setPositions(walker.initial_positions(ground_z_m=float(terrain.height_at(0.0, 0.0)) + 0.001))
+    detector = FallDetector()
+    max_s = max_s or 1.3 * distance_m / speed_mps + 10.0
+    start_x = sim.robot.skeleton.getCOM()[0]
+    rows, event, outcome, wall = [], None, "timeout", time.perf_counter()
+    for k in range(round(max_s / sim.time_step_s)):
+        if k % 2 == 0:
+            targets, rates, reference = walker.targets(sim.time_s, torso_pitch_roll_rad(sim.robot))
+        sim.step(targets, rates)
+        if k % 20:
+            continue
+        cog = sim.robot.skeleton.getCOM()
+        pitch, roll = torso_pitch_roll_rad(sim.robot)
+        loads = walker.limb_loads_n()
+        rows.append((sim.time_s, reference.is_double_support, min(loads[limb] for limb in reference.stance),
+                     pitch - reference.torso_tilt_rad, roll, *(cog[:2] - reference.cog_position_m[:2]),
+                     *(measured_zmp(sim.robot) - reference.zmp_m[:2])))
+        if event := detector.check(sim, tilt_reference_rad=reference.torso_tilt_rad):
+            outcome = event.kind
+            break
+        if cog[0] - start_x >= distance_m:
+            outcome = "goal"
+            break
+    r = np.array(rows, dtype=float)
+    settled = r[r[:, 0] > min(5.0, r[-1, 0] / 2)]
+    shifts = settled[settled[:, 1] > 0]
+    return {
+        "course": course, "speed_mps": speed_mps, "seed": seed, "outcome": outcome,
+        "reason": event.reason if event else "", "time_s": round(sim.time_s, 1),
+        "distance_m": round(float(sim.robot.skeleton.getCOM()[0] - start_x), 3),
+        "max_abs_roll_rad": round(float(np.abs(settled[:, 4]).max()), 3),
+        "max_abs_pitch_err_rad": round(float(np.abs(settled[:, 3]).max()), 3),
+        "min_load_4down_n": round(float(shifts[:, 2].min()), 1) if len(shifts) else None,
+        "share_4down_below_10n": round(float((shifts[:, 2] < 10).mean()), 3) if len(shifts) else None,
+        "min_load_stance_n": round(float(settled[:, 2].min()), 1),
+        "cog_err_rms_m": [round(float(np.sqrt(np.nanmean(settled[:, i] ** 2))), 3) for i in (5, 6)],
+        "zmp_err_rms_m": [round(float(np.sqrt(np.nanmean(settled[:, i] ** 2))), 3) for i in (7, 8)],
+        "wall_s": round(time.perf_counter() - wall, 1),
+    }
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("course", choices=sorted(COURSES))
+    parser.add_argument("--speed", type=float, default=0.025, help="[m/s]")
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0])
+    parser.add_argument("--distance", type=float, default=2.5, help="COG travel to reach [m]")
+    parser.add_argument("--max-s", type=float, default=None, help="simulated time limit [s]")
+    args = parser.parse_args(argv)
+    for seed in args.seeds:
+        print(json.dumps(trial(args.course, args.speed, seed, args.distance, args.max_s)), flush=True)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,154 @@
+"""The intermittent crawl in DART: fast checks that would fail if crawling broke."""
+
+import numpy as np
+import pytest
+
+from robot.body import build_robot
+from robot.falls import FallDetector
+from robot.gait.crawl import (CYCLE, LIMBS, STANDING, CrawlWalker, flat_hand_arm_angles_rad,
+                              limb_normal_forces_n)
+from robot.kinematics import arm_forward_kinematics, arm_inverse_kinematics, rotation_y
+from robot.sensors import torso_pitch_roll_rad
+from robot.simulation import Simulation
+from robot.terrain import Flat, Terrain, build_skeleton
+
+FALLS = FallDetector()  # judged against the crawl's planned torso tilt (CrawlReference.torso_tilt_rad)
+
+
+def crawl(speed_mps, seconds, commands=()):
+    """Crawl on flat ground; ``commands`` are (time [s], speed [m/s]) given to set_speed on the way."""
+    sim = Simulation([build_skeleton(Terrain.from_segments([Flat(2.0)]))])
+    walker = CrawlWalker(sim.robot, speed_mps=speed_mps)
+    sim.robot.skeleton.setPositions(walker.initial_positions(ground_z_m=0.001))
+    commands = list(commands)
+    trace = []
+    for k in range(round(seconds / sim.time_step_s)):
+        if k % 2 == 0:  # the controller every 2 ms, as in robot.episode
+            if commands and sim.time_s >= commands[0][0]:
+                walker.set_speed(commands.pop(0)[1])
+            targets, rates, reference = walker.targets(sim.time_s, torso_pitch_roll_rad(sim.robot))
+        sim.step(targets, rates)
+        if k % 20 == 0:
+            if event := FALLS.check(sim, tilt_reference_rad=reference.torso_tilt_rad):
+                return event, trace
+            ends = {limb: body.getWorldTransform().translation().copy()
+                    for limb, body in zip(LIMBS, (sim.robot.soles["left"], sim.robot.hands["left"],
+                                                  sim.robot.soles["right"], sim.robot.hands["right"]))}
+            trace.append((reference, walker.limb_loads_n(), sim.robot.skeleton.getCOM().copy(), ends))
+    return None, trace
+
+
+@pytest.fixture(scope="module")
+def flat_crawl():
+    return crawl(0.025, 12.0)
+
+
+@pytest.fixture(scope="module")
+def stop_and_go():
+    """Stop at 4 s, start again at 12 s."""
+    return crawl(0.025, 16.0, commands=[(4.0, 0.0), (12.0, 0.025)])
+
+
+def test_the_arm_inverse_kinematics_places_the_hand_flat():
+    shoulder, torso = np.array([0.1, 0.16, 0.40]), rotation_y(0.9)
+    for hand in ([0.35, 0.20, 0.0], [0.30, 0.10, 0.05], [0.25, 0.16, -0.02]):
+        position, rotation = arm_forward_kinematics("left", shoulder, torso,
+                                                    arm_inverse_kinematics("left", shoulder, torso, hand))
+        # The wrist is placed for a flat hand; the hand keeps the shoulder's roll, which shifts its bottom sideways.
+        roll = np.arccos(rotation[2, 2])
+        assert roll < 0.25
+        assert np.allclose(position, hand, atol=1e-3 + 0.05 * roll)
+
+
+def test_the_crawl_places_the_hand_level_with_the_shoulder_yaw():
+    shoulder, torso = np.array([0.1, 0.16, 0.40]), rotation_y(1.05)
+    for hand in ([0.35, 0.20, 0.0], [0.30, 0.10, 0.05], [0.40, 0.25, 0.0]):
+        position, rotation = arm_forward_kinematics("left", shoulder, torso,
+                                                    flat_hand_arm_angles_rad(shoulder, torso, hand))
+        assert np.allclose(position, hand, atol=1e-9)
+        assert rotation[2, 2] == pytest.approx(1.0, abs=1e-9)
+
+
+def test_the_start_stance_stands_on_all_four_limbs():
+    sim = Simulation([build_skeleton(Terrain.from_segments([Flat(1.0)]))])
+    walker = CrawlWalker(sim.robot)
+    sim.robot.skeleton.setPositions(walker.initial_positions(ground_z_m=0.001))
+    targets = sim.robot.skeleton.getPositions()[sorted(sim.robot.dof.values())]
+    for _ in range(500):
+        sim.step(targets)
+    loads = limb_normal_forces_n(sim.robot)
+    assert sum(loads.values()) == pytest.approx(sim.robot.skeleton.getMass() * 9.81, rel=0.05)
+    assert min(loads.values()) > 20.0
+
+
+def test_from_robot_takes_the_origin_where_the_soles_stand():
+    robot = build_robot()
+    robot.skeleton.setPositions(CrawlWalker(robot, origin_m=(0.3, 0.1, 0.02)).initial_positions(ground_z_m=0.02))
+    assert np.allclose(CrawlWalker.from_robot(robot).origin_m, [0.3, 0.1, 0.02], atol=1e-9)
+
+
+def test_decision_points_come_every_half_stride():
+    assert CrawlWalker.step_length_m(0.025) == pytest.approx(0.05)
+    assert CrawlWalker.step_length_m(0.0) == 0.0
+    assert CrawlWalker.max_speed_mps >= 0.0375
+    walker = CrawlWalker(build_robot())
+    for bad in (-0.01, float("nan"), CrawlWalker.max_speed_mps * 1.01):
+        with pytest.raises(ValueError, match="speed_mps"):
+            walker.set_speed(bad)
+
+
+def test_the_crawl_stays_up_and_moves_forward(flat_crawl):
+    event, trace = flat_crawl
+    assert event is None
+    assert trace[-1][2][0] - trace[0][2][0] > 0.15  # 12 s at 0.025 m/s, less the start
+
+
+def test_it_goes_through_the_six_phases_in_order(flat_crawl):
+    _, trace = flat_crawl
+    phases = [reference.phase for reference, *_ in trace]
+    order = [p for i, p in enumerate(phases) if i == 0 or p != phases[i - 1]]
+    start = order.index(CYCLE[0])
+    assert tuple(order[start:start + len(CYCLE)]) == CYCLE
+
+
+def test_decision_points_have_all_four_limbs_down(flat_crawl):
+    _, trace = flat_crawl
+    decisions = [reference for reference, *_ in trace if reference.is_double_support]
+    assert decisions and all(reference.stance == frozenset(LIMBS) for reference in decisions)
+    assert all(reference.swing is None for reference in decisions)
+
+
+def test_the_limbs_carry_the_weight(flat_crawl):
+    _, trace = flat_crawl
+    weight_n = build_robot().skeleton.getMass() * 9.81
+    totals = np.array([sum(loads.values()) for _, loads, *_ in trace[10:]])
+    assert np.median(totals) == pytest.approx(weight_n, rel=0.1)
+
+
+@pytest.mark.xfail(reason="open problem: the load control does not yet keep every supporting limb loaded; "
+                          "one limb of four drops to ~0 N during shifts, and a diagonal pair can take it all",
+                   strict=False)
+def test_every_supporting_limb_is_loaded(flat_crawl):
+    _, trace = flat_crawl
+    for reference, loads, *_ in trace[50:]:
+        if reference.is_double_support:
+            assert min(loads[limb] for limb in reference.stance) > 10.0
+
+
+def test_a_stop_ends_standing_in_the_nominal_stance_and_a_speed_starts_again(stop_and_go):
+    event, trace = stop_and_go
+    assert event is None
+    standing = [i for i, (reference, *_) in enumerate(trace) if reference.phase == STANDING]
+    assert standing and trace[standing[0]][0].time_s < 11.0  # within a cycle (4 s) and its last shift
+    first, last = standing[0], standing[-1]
+    assert all(trace[i][0].phase == STANDING for i in range(first, last + 1))  # it stays standing
+    assert trace[last][0].time_s < 12.1 and trace[-1][0].phase != STANDING  # until the new speed
+    reference, _, cog, ends = trace[last]
+    assert reference.is_double_support and reference.stance == frozenset(LIMBS)
+    for kind in ("rear", "front"):  # each limb beside its partner (the plan's exactly; the hands slip ~2 cm)
+        assert abs(ends[f"left_{kind}"][0] - ends[f"right_{kind}"][0]) < 0.025
+    middle = np.mean([end[:2] for end in ends.values()], axis=0)
+    assert np.allclose(cog[:2], middle, atol=0.025)  # the real COG over the real limbs' middle
+    assert last - first > 50  # standing for over a second, at rest: the COG moved < 5 mm in the last one
+    assert np.linalg.norm(cog[:2] - trace[last - 50][2][:2]) < 0.005
+    assert trace[-1][2][0] > cog[0] + 0.01  # and on again (its first shift sways back 3 cm first)
