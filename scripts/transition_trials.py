@@ -1,0 +1,104 @@
+"""Both transitions on flat ground over seeds: falls, durations, support margins, final limb loads.
+
+Per seed: the robot stands at a random place and heading on the ground
+(x, y within 0.3 m, yaw within 0.4 rad) after a random settling time
+(0.2-1.0 s) in the start pose, and the force sensors the transition reads
+carry Gaussian noise (``--force-noise``, N per reading).
+
+The contact solver splits a statically indeterminate load differently from
+one 1 ms step to the next, so a limb that carries 50 N on average reads 0
+now and then: the support margin is reported both at every step and as the
+best over each 20 ms window (a limb counts as loaded if it was within the
+window).
+
+Usage: python scripts/transition_trials.py [--seeds 10] [--force-noise 2.0]
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from robot.falls import FallDetector
+from robot.gait import transition
+from robot.gait.biped import BipedWalker
+from robot.gait.crawl import CrawlWalker, limb_normal_forces_n
+from robot.ground_truth import support_margin_m
+from robot.sensors import limb_vertical_forces_n, torso_pitch_roll_rad
+from robot.simulation import Simulation
+from robot.terrain import Flat, Terrain, build_skeleton
+
+WINDOW_STEPS = 20
+
+
+def placed(q, yaw_rad: float, offset_m) -> np.ndarray:
+    """Generalised positions ``q`` turned by ``yaw_rad`` about the world z axis and moved by ``offset_m``."""
+    q = np.array(q, dtype=float)
+    turn = Rotation.from_rotvec([0.0, 0.0, yaw_rad])
+    q[:3] = (turn * Rotation.from_rotvec(q[:3])).as_rotvec()
+    q[3:6] = turn.apply(q[3:6]) + offset_m
+    return q
+
+
+def trial(to: str, seed: int, force_noise_n: float = 0.0) -> dict:
+    """One transition from a seeded start; the result as plain numbers."""
+    rng = np.random.default_rng(seed)
+    sim = Simulation([build_skeleton(Terrain.from_segments([Flat(3.0)]))])
+    robot = sim.robot
+    walker = BipedWalker(robot) if to == "quadruped" else CrawlWalker(robot)
+    q = placed(walker.initial_positions(0.001), rng.uniform(-0.4, 0.4), [*rng.uniform(-0.3, 0.3, 2), 0.0])
+    robot.skeleton.setPositions(q)
+    hold = q[sorted(robot.dof.values())]
+    for _ in range(int(rng.uniform(0.2, 1.0) / sim.time_step_s)):
+        sim.step(hold)
+    transition.limb_normal_forces_n = lambda r: {limb: max(force + rng.normal(0.0, force_noise_n), 0.0)
+                                                for limb, force in limb_normal_forces_n(r).items()}
+    controller = transition.Transition(robot, robot.skeleton.getPositions(), to=to)
+    detector = FallDetector()
+    start_s, step = sim.time_s, 0
+    margins, windowed, event, worst_segment = [], [], None, None
+    final_loads = []
+    while True:
+        t = sim.time_s - start_s
+        if step % 2 == 0:
+            if controller.done(t) or t > 2 * controller.duration_s:
+                break
+            targets, rates, reference = controller.targets(t, torso_pitch_roll_rad(robot))
+        sim.step(targets, rates)
+        step += 1
+        margin = support_margin_m(robot)
+        margins.append(margin)
+        if step % WINDOW_STEPS == 0:
+            window = np.nanmax(margins[-WINDOW_STEPS:])
+            if not windowed or window < min(windowed):
+                worst_segment = reference.segment
+            windowed.append(window)
+            if event := detector.check(sim, tilt_reference_rad=reference.torso_tilt_rad):
+                break
+        if t > controller.duration_s - 0.2:
+            final_loads.append(list(limb_vertical_forces_n(robot).values()))
+    transition.limb_normal_forces_n = limb_normal_forces_n
+    loads = np.mean(final_loads, axis=0) if final_loads else np.full(4, np.nan)
+    return {"to": to, "seed": seed, "event": event, "duration_s": sim.time_s - start_s,
+            "min_margin_m": float(np.nanmin(margins)), "min_window_margin_m": float(np.nanmin(windowed)),
+            "worst_segment": worst_segment, "final_loads_n": np.round(loads, 1).tolist()}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=10)
+    parser.add_argument("--force-noise", type=float, default=2.0)
+    args = parser.parse_args()
+    for to in ("quadruped", "biped"):
+        for seed in range(args.seeds):
+            r = trial(to, seed, args.force_noise)
+            event = f"{r['event'].kind} at {r['event'].time_s:.2f} s: {r['event'].reason}" if r["event"] else "ok"
+            print(f"{to:9s} seed {seed:2d} {event:8s} {r['duration_s']:5.2f} s  margin min {r['min_margin_m']:+.3f} "
+                  f"windowed {r['min_window_margin_m']:+.3f} ({r['worst_segment']})  final loads "
+                  f"(LS RS LH RH) {r['final_loads_n']}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
