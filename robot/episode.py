@@ -25,11 +25,12 @@ import pandas as pd
 
 from robot.course import Course, load_course
 from robot.falls import FallDetector
-from robot.gait.biped import BipedWalker
+from robot.gait.switcher import TRANSITION, WALKERS, WALKING, GaitSwitcher
 from robot.ground_truth import step_height_ahead_m, support_margin_m
 from robot.laser import LaserRangeFinder, terrain_ahead
 from robot.measurements import SensorNoise, error_measurements
-from robot.sensors import torso_pitch_roll_rad
+from robot.policy import DecisionPoint, SpeedSchedule
+from robot.sensors import limb_vertical_forces_n, torso_pitch_roll_rad
 from robot.simulation import Push, Simulation
 from robot.terrain import RoughGround, build_skeleton
 
@@ -40,11 +41,13 @@ MEASUREMENTS = ("x1", "x2", "x3", "x4", "x5", "x6")
 class EpisodeConfig:
     """What to simulate.
 
-    ``speed_mps`` is a constant or a function of time [s] -> speed [m/s],
-    read at every decision point (double support), where the walker takes a
-    new speed for its next step. The seed drives the sensor noise and reseeds
-    every rough segment of the course, so the same seed gives the same
-    episode.
+    ``gait`` is the gait the robot starts in. Without a policy (see
+    :func:`run_episode`) it keeps that gait, and ``speed_mps``, a constant
+    or a function of time [s] -> speed [m/s], is read at every decision point
+    (double support, or all limbs down), where the walker takes a new speed
+    for its next step. ``transition_s`` is how long a change of gait takes
+    (Table I's T_trans). The seed drives the sensor noise and reseeds every
+    rough segment of the course, so the same seed gives the same episode.
     """
 
     course: str | Course = "flat"
@@ -59,9 +62,13 @@ class EpisodeConfig:
     noise: SensorNoise = field(default_factory=SensorNoise)
     laser_noise_m: float = 0.0
     pushes: tuple[Push, ...] = ()
+    transition_s: float = 12.0
 
     def __post_init__(self):
-        for key in ("duration_s", "time_step_s", "controller_period_s", "control_period_s", "laser_period_s"):
+        if self.gait not in WALKERS:
+            raise ValueError(f"gait: expected one of {sorted(WALKERS)}, got {self.gait!r}")
+        for key in ("duration_s", "time_step_s", "controller_period_s", "control_period_s", "laser_period_s",
+                    "transition_s"):
             value = getattr(self, key)
             if not (isinstance(value, (int, float)) and np.isfinite(value) and value > 0):
                 raise ValueError(f"{key}: must be a positive number of seconds, got {value!r}")
@@ -77,10 +84,17 @@ class EpisodeConfig:
 
 @dataclass
 class Episode:
-    """The per-control-period log and a summary of how the episode went."""
+    """The per-control-period log, a summary of how the episode went, its decisions and transitions.
+
+    ``decisions`` has one row per decision point (time, gait, next gait,
+    speed command, and what the policy decided on); ``transitions`` lists
+    (start [s], end [s], to gait).
+    """
 
     log: pd.DataFrame
     summary: dict
+    decisions: pd.DataFrame = field(default_factory=pd.DataFrame)
+    transitions: list = field(default_factory=list)
 
 
 def reseeded(course: Course, seed: int) -> Course:
@@ -89,53 +103,70 @@ def reseeded(course: Course, seed: int) -> Course:
     return dataclasses.replace(course, segments=tuple(segments))
 
 
-def run_episode(config: EpisodeConfig) -> Episode:
-    """Simulate one episode; see :class:`EpisodeConfig`."""
-    if config.gait != "biped":
-        raise ValueError(f"gait: only 'biped' is simulated so far, got {config.gait!r}")
+def run_episode(config: EpisodeConfig, policy=None) -> Episode:
+    """Simulate one episode; see :class:`EpisodeConfig`.
+
+    ``policy`` decides the gait and speed at every decision point (see
+    :mod:`robot.policy`); by default a :class:`~robot.policy.SpeedSchedule`
+    of the config's gait and speed. The decisions, with what they were
+    decided on, are in ``Episode.decisions``.
+    """
     course = config.course if isinstance(config.course, Course) else load_course(config.course)
     course = reseeded(course, config.seed)
+    policy = policy or SpeedSchedule(config.gait, config.speed_mps)
     terrain = course.terrain()
     ground = build_skeleton(terrain)
     sim = Simulation([ground], time_step_s=config.time_step_s)
     sim.pushes = list(config.pushes)
     robot = sim.robot
-    walker = BipedWalker(robot)
-    robot.skeleton.setPositions(walker.initial_positions(ground_z_m=float(terrain.height_at(0.0, 0.0)) + 0.001))
+    motion = GaitSwitcher(robot, config.gait, transition_s=config.transition_s)
+    robot.skeleton.setPositions(motion.initial_positions(ground_z_m=float(terrain.height_at(0.0, 0.0)) + 0.001))
     laser = LaserRangeFinder([ground], noise_std_m=config.laser_noise_m, seed=config.seed)
     rng = np.random.default_rng(config.seed)
-    speed = config.speed_mps if callable(config.speed_mps) else (lambda _t, v=config.speed_mps: v)
     detector = FallDetector()
     controller_every = round(config.controller_period_s / config.time_step_s)
     control_every = round(config.control_period_s / config.time_step_s)
     laser_every = round(config.laser_period_s / config.time_step_s)
-    rows, ahead, outcome, event = [], (np.nan, np.nan), "timeout", None
-    previous_phase = None
+    rows, decisions, errors = [], [], []
+    scan, ahead, outcome, event = None, (np.nan, np.nan), "timeout", None
+    was_double_support = False
     start = time.perf_counter()
     for k in range(round(config.duration_s / config.time_step_s)):
         if k % controller_every == 0:
-            targets, rates, reference = walker.targets(sim.time_s, torso_pitch_roll_rad(robot))
-            if reference.phase != previous_phase and reference.phase in ("standing", "double_support"):
-                walker.planner.set_speed(min(speed(sim.time_s), walker.planner.max_speed_mps))
-            previous_phase = reference.phase
+            targets, rates, reference = motion.targets(sim.time_s, torso_pitch_roll_rad(robot))
+            entering = reference.is_double_support and not was_double_support
+            was_double_support = reference.is_double_support
+            if entering and motion.mode == WALKING:
+                point = DecisionPoint(sim.time_s, motion.gait, motion.speed_mps, float(robot.skeleton.getCOM()[0]),
+                                      _mean_errors(errors), scan)
+                decision = policy.decide(point)
+                motion.command(decision.gait, decision.speed_mps)
+                decisions.append({"time_s": sim.time_s, "gait": point.gait, "next_gait": decision.gait,
+                                  "speed_cmd_mps": decision.speed_mps, **decision.details})
+                errors = []
         sim.step(targets, rates)
         if k % control_every:
             continue
         cog = robot.skeleton.getCOM()
-        next_step_x = cog[0] + walker.planner.speed_mps * walker.planner.step_period_s
+        next_step_x = cog[0] + motion.step_length_m
         if k % laser_every == 0:
-            x5, x6 = terrain_ahead(laser.scan(robot.head.getWorldTransform()), [next_step_x])
+            scan = laser.scan(robot.head.getWorldTransform())
+            x5, x6 = terrain_ahead(scan, [next_step_x])
             ahead = (float(x5[0]), float(x6[0]))
-        x = error_measurements(robot, reference.zmp_m, reference.cog_position_m, 0.0, config.noise, rng)
+        x = error_measurements(robot, reference.zmp_m, reference.cog_position_m, reference.torso_tilt_rad,
+                               config.noise, rng)
+        if motion.mode != TRANSITION:
+            errors.append(x)
         soles = {side: sole.getWorldTransform().translation() for side, sole in robot.soles.items()}
-        event = detector.check(sim)
+        event = detector.check(sim, reference.torso_tilt_rad)
         rows.append({
             "time_s": sim.time_s, **dict(zip(MEASUREMENTS, (*x, *ahead))),
-            "gait": config.gait, "speed_cmd_mps": walker.planner.speed_mps, "phase": reference.phase,
+            "gait": motion.gait, "mode": motion.mode, "speed_cmd_mps": motion.speed_mps, "phase": reference.phase,
             "step_index": reference.step_index, "double_support": reference.is_double_support,
             "cog_x_m": cog[0], "cog_y_m": cog[1], "cog_z_m": cog[2],
             "cog_ref_x_m": reference.cog_position_m[0], "cog_ref_y_m": reference.cog_position_m[1],
             "zmp_ref_x_m": reference.zmp_m[0], "zmp_ref_y_m": reference.zmp_m[1],
+            **{f"load_{name}_n": load for name, load in limb_vertical_forces_n(robot).items()},
             "support_margin_m": support_margin_m(robot),
             "terrain_left_m": float(terrain.height_at(soles["left"][0], soles["left"][1])),
             "terrain_right_m": float(terrain.height_at(soles["right"][0], soles["right"][1])),
@@ -154,9 +185,27 @@ def run_episode(config: EpisodeConfig) -> Episode:
         "course": course.name, "gait": config.gait, "seed": config.seed, "outcome": outcome,
         "time_s": round(sim.time_s, 3), "distance_m": round(travelled, 3),
         "mean_speed_mps": round(travelled / sim.time_s, 4) if sim.time_s > 0 else 0.0,
-        "event_reason": event.reason if event else "", "wall_s": round(time.perf_counter() - start, 2),
+        "transitions": len(motion.transitions), "event_reason": event.reason if event else "",
+        "wall_s": round(time.perf_counter() - start, 2),
     }
-    return Episode(log, summary)
+    return Episode(log, summary, pd.DataFrame(decisions), list(motion.transitions))
+
+
+def _mean_errors(samples) -> np.ndarray:
+    """x1..x4 averaged over the samples since the last decision point.
+
+    One 20 ms sample of a chattering contact is mostly noise; the layer
+    decides once per step, on the step's average. A quantity missing in some
+    samples (a ZMP with no limb loaded) is averaged over the others; missing
+    in all of them, or with no sample yet, it is NaN, which the Falling Risk
+    forecast reads as the worst case.
+    """
+    if not samples:
+        return np.full(4, np.nan)
+    samples = np.asarray(samples)
+    counts = np.isfinite(samples).sum(axis=0)
+    sums = np.where(np.isfinite(samples), samples, 0.0).sum(axis=0)
+    return np.where(counts > 0, sums / np.maximum(counts, 1), np.nan)
 
 
 def plot_episode(episode: Episode, path) -> None:

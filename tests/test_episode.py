@@ -67,6 +67,7 @@ def test_the_command_line_writes_a_parquet_log_and_a_plot(tmp_path):
     ({"control_period_s": 0.0155}, "control_period_s: 0.0155 s is not a whole number"),
     ({"speed_mps": -0.1}, "speed_mps: expected a speed >= 0"),
     ({"laser_noise_m": -1.0}, "laser_noise_m"),
+    ({"transition_s": float("nan")}, "transition_s: must be a positive"),
 ])
 def test_a_bad_episode_config_names_the_key(changes, message):
     with pytest.raises(ValueError, match=message):
@@ -76,5 +77,5 @@ def test_a_bad_episode_config_names_the_key(changes, message):
 def test_an_unknown_course_or_gait_is_named():
     with pytest.raises(ValueError, match="nowhere"):
         run_episode(EpisodeConfig(course="nowhere", duration_s=0.1))
-    with pytest.raises(ValueError, match="gait: only 'biped'"):
-        run_episode(EpisodeConfig(gait="brachiation", duration_s=0.1))
+    with pytest.raises(ValueError, match="gait: expected one of \\['biped', 'quadruped'\\], got 'brachiation'"):
+        EpisodeConfig(gait="brachiation", duration_s=0.1)

@@ -15,7 +15,12 @@ import numpy as np
 
 
 class RiskForecast(Protocol):
-    """Anything that maps (N + 1, n_measured) measurements to (n_gaits, N + 1) risks."""
+    """Anything that maps horizon measurements to (n_gaits, N + 1) risks.
+
+    The measurements are (N + 1, n_measured), the same for every gait, or
+    (n_gaits, N + 1, n_measured), one row of steps per gait (each gait sees
+    the terrain where it would be).
+    """
 
     gaits: tuple[str, ...]
 
@@ -36,6 +41,8 @@ class FallingRiskForecast:
     >>> forecast = FallingRiskForecast(paper_model())
     >>> forecast(np.zeros((17, 6))).shape
     (2, 17)
+    >>> forecast(np.zeros((2, 17, 6))).shape  # per gait
+    (2, 17)
     """
 
     def __init__(self, model, on_missing: str = "worst_case"):
@@ -44,4 +51,11 @@ class FallingRiskForecast:
         self.on_missing = on_missing
 
     def __call__(self, horizon_measurements: np.ndarray) -> np.ndarray:
-        return self.model.risk_batch(horizon_measurements, on_missing=self.on_missing).T
+        x = np.asarray(horizon_measurements, dtype=float)
+        if x.ndim == 2:
+            return self.model.risk_batch(x, on_missing=self.on_missing).T
+        if x.ndim != 3 or x.shape[0] != len(self.gaits):
+            raise ValueError(f"horizon_measurements: expected (N + 1, m) or ({len(self.gaits)}, N + 1, m), "
+                             f"got {x.shape}")
+        gait = np.arange(len(self.gaits))
+        return self.model.risk_batch(x, on_missing=self.on_missing)[gait, :, gait]

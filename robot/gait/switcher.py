@@ -1,0 +1,89 @@
+"""The gait in use, and the way from one gait to another: stop, transition, start.
+
+A :class:`GaitSwitcher` holds one controller at a time: the walker of the
+gait in use (:class:`~robot.gait.biped.BipedWalker` or
+:class:`~robot.gait.crawl.CrawlWalker`) or a
+:class:`~robot.gait.transition.Transition`. Asked for another gait, it lets
+the walker stop (its next step is the last, and it stands), runs the
+transition from the pose the robot is actually in, and starts the new
+gait's walker from the pose the transition ends in. Every controller runs on
+its own clock, which starts when it takes over.
+
+Modes: ``"walking"``, ``"stopping"`` (the walker finishes its last step),
+``"transition"``. Only a walking robot has decision points.
+"""
+
+from __future__ import annotations
+
+from robot.body import Robot
+from robot.gait.biped import BipedWalker
+from robot.gait.crawl import CrawlWalker
+from robot.gait.transition import Transition
+
+WALKERS = {"biped": BipedWalker, "quadruped": CrawlWalker}
+WALKING, STOPPING, TRANSITION = "walking", "stopping", "transition"
+
+
+class GaitSwitcher:
+    """Joint targets from the controller in use, switching gaits on request.
+
+    Parameters
+    ----------
+    robot : Robot
+    gait : str
+        The gait the robot starts in (standing in that gait's start pose).
+    transition_s : float
+        How long a transition lasts (Table I's T_trans, 12 s).
+    """
+
+    def __init__(self, robot: Robot, gait: str, transition_s: float = 12.0):
+        if gait not in WALKERS:
+            raise ValueError(f"gait: expected one of {sorted(WALKERS)}, got {gait!r}")
+        self.robot = robot
+        self.transition_s = transition_s
+        self.gait = gait
+        self.mode = WALKING
+        self.controller = WALKERS[gait](robot)
+        self._start_s = 0.0
+        self._next_gait: str | None = None
+        self.transitions: list[tuple[float, float, str]] = []  #: (start [s], end [s], to gait)
+
+    def initial_positions(self, ground_z_m: float = 0.0):
+        """The robot's generalised positions as the first walker starts."""
+        return self.controller.initial_positions(ground_z_m)
+
+    @property
+    def speed_mps(self) -> float:
+        """The speed of the walker's next step; 0 while stopping or in a transition."""
+        return self.controller.speed_mps if self.mode == WALKING else 0.0
+
+    @property
+    def step_length_m(self) -> float:
+        """How far the next step takes the robot [m] (0 while stopping or in a transition)."""
+        return self.controller.step_length_m(self.speed_mps) if self.mode == WALKING else 0.0
+
+    def command(self, gait: str, speed_mps: float) -> None:
+        """At a decision point: walk on in ``gait`` at ``speed_mps``, or stop to change to it."""
+        if self.mode != WALKING:
+            raise RuntimeError(f"command: the robot is {self.mode}; only a walking robot takes commands")
+        if gait not in WALKERS:
+            raise ValueError(f"gait: expected one of {sorted(WALKERS)}, got {gait!r}")
+        if gait == self.gait:
+            self.controller.set_speed(min(speed_mps, self.controller.max_speed_mps))
+            return
+        self.controller.set_speed(0.0)
+        self.mode, self._next_gait = STOPPING, gait
+
+    def targets(self, time_s: float, tilt_rad=(0.0, 0.0)):
+        """(joint targets [rad], joint rates [rad/s], reference) of the controller in use."""
+        if self.mode == TRANSITION and self.controller.done(time_s - self._start_s):
+            self.transitions.append((self._start_s, time_s, self._next_gait))
+            self.gait, self._next_gait = self._next_gait, None
+            self.controller = WALKERS[self.gait].from_robot(self.robot)
+            self.mode, self._start_s = WALKING, time_s
+        result = self.controller.targets(time_s - self._start_s, tilt_rad)
+        if self.mode == STOPPING and result[2].phase == "standing":
+            self.controller = Transition(self.robot, self.robot.skeleton.getPositions(), to=self._next_gait,
+                                         duration_s=self.transition_s)
+            self.mode, self._start_s = TRANSITION, time_s
+        return result

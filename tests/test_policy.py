@@ -1,0 +1,90 @@
+"""Policies at decision points: a schedule, and the locomotion layer reading the laser ahead."""
+
+import numpy as np
+import pytest
+
+from falling_risk import paper_model
+from robot.laser import LaserRangeFinder, sensor_pose
+from robot.locomotion.forecast import FallingRiskForecast
+from robot.policy import DecisionPoint, LocomotionPolicy, SpeedSchedule
+from robot.terrain import Flat, Steps, Terrain, build_skeleton
+
+STEP_LENGTHS_M = {"biped": lambda v: v * 1.0, "quadruped": lambda v: 0.075}
+ERRORS = np.array([0.03, 0.01, 0.02, 0.1])  # x1..x4 of a biped walking on flat ground
+
+
+def scan_of(segments, x_m=0.0):
+    laser = LaserRangeFinder([build_skeleton(Terrain.from_segments(segments))])
+    return laser.scan(sensor_pose([x_m, 0.0, 0.95]))
+
+
+@pytest.fixture(scope="module")
+def step_scan():
+    return scan_of([Flat(0.6), Steps((0.05, -0.05), (0.3, 0.3)), Flat(3.0)])
+
+
+def policy():
+    return LocomotionPolicy(FallingRiskForecast(paper_model()), STEP_LENGTHS_M)
+
+
+def point(scan, cog_x_m=0.0, gait="biped", errors=ERRORS):
+    return DecisionPoint(0.0, gait, 0.08, cog_x_m, errors, scan)
+
+
+def test_a_schedule_keeps_its_gait_and_follows_its_speed():
+    schedule = SpeedSchedule("quadruped", lambda t: 0.0125 * (1 + (t > 5)))
+    assert schedule.decide(point(None, gait="quadruped")).speed_mps == 0.0125
+    decision = schedule.decide(DecisionPoint(6.0, "quadruped", 0.0125, 0.0, ERRORS, None))
+    assert (decision.gait, decision.speed_mps) == ("quadruped", 0.025)
+
+
+def test_each_gait_sees_the_step_where_its_own_steps_would_meet_it(step_scan):
+    rows = policy().horizon_measurements(point(step_scan))
+    assert rows.shape == (2, 17, 6)
+    np.testing.assert_array_equal(rows[:, :, :4], np.broadcast_to(ERRORS, (2, 17, 4)))
+    step_x_m = np.array([0.6, 0.9])  # the edges of the platform
+    for gait, row in zip(("biped", "quadruped"), rows):
+        ahead_m = np.arange(17) * {"biped": 0.08, "quadruped": 0.075}[gait]
+        near_edge = np.abs(ahead_m[:, None] - step_x_m).min(axis=1) < 0.05
+        far = np.abs(ahead_m[:, None] - step_x_m).min(axis=1) > 0.12
+        assert row[near_edge, 5].min() > 0.03, gait  # x6 [m] reads the 50 mm edge
+        assert row[far & (ahead_m < 2.0), 5].max() < 0.015, gait
+
+
+def test_the_step_ahead_raises_the_bipeds_risk_there_and_lowers_its_reward(step_scan):
+    flat, step = policy(), policy()
+    risk_flat = flat.forecast(flat.horizon_measurements(point(scan_of([Flat(4.0)]))))
+    risk_step = step.forecast(step.horizon_measurements(point(step_scan)))
+    edge = int(round(0.6 / 0.08))
+    assert risk_step[0, edge] > risk_flat[0, edge] + 0.2
+    assert risk_step[0, 0] == pytest.approx(risk_flat[0, 0])  # the ground under the robot is the same
+    on_flat = flat.decide(point(scan_of([Flat(4.0)])))
+    before_step = step.decide(point(step_scan))
+    assert before_step.details["reward_biped"] < on_flat.details["reward_biped"]
+
+
+def test_walking_up_to_the_step_the_biped_hands_over_to_the_quadruped_before_the_edge():
+    segments = [Flat(1.2), Steps((0.05, -0.05), (0.3, 0.3)), Flat(3.0)]
+    layer_policy = policy()
+    x_m, decision = 0.0, None
+    while x_m < 1.2:
+        decision = layer_policy.decide(point(scan_of(segments, x_m), x_m, errors=np.array([0.05, 0.01, 0.02, 0.1])))
+        if decision.gait == "quadruped":
+            break
+        x_m += STEP_LENGTHS_M["biped"](decision.speed_mps)
+    assert decision.gait == "quadruped"
+    assert 0.8 < x_m < 1.2
+
+
+def test_without_a_scan_the_terrain_ahead_is_the_worst_case():
+    rows = policy().horizon_measurements(point(None))
+    assert np.isnan(rows[:, :, 4:]).all()
+    risk = policy().forecast(rows)
+    assert np.isfinite(risk).all() and (risk >= policy().forecast(np.nan_to_num(rows))).all()
+
+
+def test_a_policy_refuses_a_point_from_another_gait_and_a_missing_period():
+    with pytest.raises(ValueError, match="point.gait"):
+        policy().decide(point(None, gait="quadruped"))
+    with pytest.raises(ValueError, match="step_length_m: no step length for gait"):
+        LocomotionPolicy(FallingRiskForecast(paper_model()), {"biped": STEP_LENGTHS_M["biped"]})
