@@ -1,13 +1,22 @@
 """Biped fall rate against speed and roughness, over seeds: episodes from DART physics.
 
-Each rough episode walks 0.5 m of flat ground, then ``--rough-m`` of random
-low boxes (the paper's cushions) of a given height range, then flat ground
-to the goal, at a constant commanded speed; the seed draws the boxes and
-the sensor noise. Two more rows: 2.5 m of flat ground, and the paper's two
-50 mm steps. A fall is whatever robot.falls reads off the physics.
+Each rough episode walks ``FLAT_BEFORE_M`` of flat ground, then ``--rough-m``
+of random low boxes (the paper's cushions) of a given height range, then flat
+ground to the goal, at a constant commanded speed; the seed draws the boxes
+and the sensor noise. Two more rows: 2.5 m of flat ground, and the paper's
+two 50 mm steps. A fall is whatever robot.falls reads off the physics.
 
-Run: ``python scripts/fall_rates.py --seeds 10`` (about 10 min on 2 cores);
-it prints a markdown table and, as its last line, JSON.
+Three rates per cell, because a slower walk takes more steps over the same
+ground (the step period is fixed, 1 s, so the step length is the speed):
+
+- falls per episode, over the whole rough stretch;
+- falls per 100 steps on the boxes (the hazard per step: the steps counted
+  are those the COG made over the boxes until the episode ended);
+- falls within the first ``--window-steps`` steps on the boxes, the same
+  walking time at every speed.
+
+Run: ``python scripts/fall_rates.py --seeds 20`` (about 20 min on 2 cores);
+it prints markdown tables and, as its last line, JSON.
 """
 
 import argparse
@@ -21,12 +30,14 @@ from robot.terrain import Flat, RoughGround, Steps
 
 ROUGHNESS_M = {"2-5 mm": (0.002, 0.005), "4-8 mm": (0.004, 0.008), "8-12 mm": (0.008, 0.012)}
 SPEEDS_MPS = (0.04, 0.08, 0.12)
+FLAT_BEFORE_M = 0.5
 
 
 def rough_course(height_range_m, rough_m: float) -> Course:
-    segments = (Flat(0.5), RoughGround(rough_m, height_range_m=height_range_m, size_range_m=(0.10, 0.25),
-                                       density_per_m2=20.0), Flat(0.7))
-    return Course("rough_" + "_".join(f"{h * 1000:g}" for h in height_range_m), segments, goal_m=0.5 + rough_m + 0.5)
+    segments = (Flat(FLAT_BEFORE_M), RoughGround(rough_m, height_range_m=height_range_m, size_range_m=(0.10, 0.25),
+                                                 density_per_m2=20.0), Flat(0.7))
+    name = "rough_" + "_".join(f"{h * 1000:g}" for h in height_range_m)
+    return Course(name, segments, goal_m=FLAT_BEFORE_M + rough_m + 0.5)
 
 
 def flat_course() -> Course:
@@ -38,35 +49,60 @@ def steps_course() -> Course:
     return Course("two_steps", (Flat(1.0), Steps((0.05, -0.05), (0.3, 0.3)), Flat(0.7)), goal_m=2.2)
 
 
+def exposure(log, rough_from_m: float, rough_to_m: float, window_steps: int) -> dict:
+    """Steps taken over the boxes, and whether the fall came within the first ``window_steps`` of them."""
+    on_rough = log[(log["cog_x_m"] >= rough_from_m) & (log["cog_x_m"] <= rough_to_m)]
+    steps = on_rough["step_index"].nunique()
+    fell = bool(log["fall"].iloc[-1])
+    first = on_rough["step_index"].min() if steps else None
+    early = fell and first is not None and log["step_index"].iloc[-1] - first < window_steps
+    return {"rough_steps": int(steps), "fell_in_window": bool(early)}
+
+
 def episode(args):
-    name, course, speed, seed = args
-    summary = run_episode(EpisodeConfig(course=course, speed_mps=speed, seed=seed, duration_s=120.0)).summary
-    return name, speed, seed, summary
+    name, course, speed, seed, rough_m, window_steps = args
+    result = run_episode(EpisodeConfig(course=course, speed_mps=speed, seed=seed, duration_s=120.0))
+    summary = dict(result.summary, terrain=name, speed_mps=speed)
+    if name in ROUGHNESS_M:
+        summary.update(exposure(result.log, FLAT_BEFORE_M, FLAT_BEFORE_M + rough_m, window_steps))
+    return summary
+
+
+def table(episodes, rows, cell) -> list[str]:
+    lines = ["| terrain | " + " | ".join(f"{v:.2f} m/s" for v in SPEEDS_MPS) + " |", "|---|" + "---|" * len(SPEEDS_MPS)]
+    for name in rows:
+        cells = [cell([e for e in episodes if e["terrain"] == name and e["speed_mps"] == v]) for v in SPEEDS_MPS]
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def falls(episodes) -> int:
+    return sum(e["outcome"] == "fall" for e in episodes)
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, default=10)
+    parser.add_argument("--seeds", type=int, default=20, help="seeds per rough-ground cell")
+    parser.add_argument("--other-seeds", type=int, default=10, help="seeds per flat and steps cell")
     parser.add_argument("--rough-m", type=float, default=1.5)
+    parser.add_argument("--window-steps", type=int, default=12)
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args(argv)
-    jobs = [(name, rough_course(heights, args.rough_m), speed, seed)
+    jobs = [(name, rough_course(heights, args.rough_m), speed, seed, args.rough_m, args.window_steps)
             for (name, heights), speed, seed in product(ROUGHNESS_M.items(), SPEEDS_MPS, range(args.seeds))]
-    jobs += [(name, course, speed, seed) for (name, course), speed, seed in
-             product((("flat", flat_course()), ("50 mm steps", steps_course())), SPEEDS_MPS, range(args.seeds))]
+    jobs += [(name, course, speed, seed, args.rough_m, args.window_steps) for (name, course), speed, seed in
+             product((("flat", flat_course()), ("50 mm steps", steps_course())), SPEEDS_MPS, range(args.other_seeds))]
     with ProcessPoolExecutor(args.workers) as pool:
-        results = list(pool.map(episode, jobs))
-    table = {}
-    for name, speed, _, summary in results:
-        cell = table.setdefault(name, {}).setdefault(speed, {"fall": 0, "goal": 0, "other": 0})
-        cell[summary["outcome"] if summary["outcome"] in ("fall", "goal") else "other"] += 1
-    print("| terrain | " + " | ".join(f"{v:.2f} m/s" for v in SPEEDS_MPS) + " |")
-    print("|---|" + "---|" * len(SPEEDS_MPS))
-    for name, row in table.items():
-        cells = [f"{row[v]['fall']}/{sum(row[v].values())} fell" for v in SPEEDS_MPS]
-        print(f"| {name} | " + " | ".join(cells) + " |")
-    print(json.dumps({"fall_counts": {n: {str(v): c for v, c in r.items()} for n, r in table.items()},
-                      "episodes": [dict(s, terrain=n, speed_mps=v) for n, v, _, s in results]}))
+        episodes = list(pool.map(episode, jobs))
+    print("Falls per episode:")
+    print("\n".join(table(episodes, [*ROUGHNESS_M, "flat", "50 mm steps"],
+                          lambda cell: f"{falls(cell)}/{len(cell)}")))
+    print(f"\nFalls per 100 steps on the boxes, and falls within the first {args.window_steps} steps on them:")
+    print("\n".join(table(episodes, ROUGHNESS_M, lambda cell: (
+        f"{100 * falls(cell) / max(sum(e['rough_steps'] for e in cell), 1):.1f} per 100 "
+        f"({sum(e['rough_steps'] for e in cell)} steps); "
+        f"{sum(e['fell_in_window'] for e in cell)}/{len(cell)} in {args.window_steps}"))))
+    print(json.dumps({"episodes": episodes}))
 
 
 if __name__ == "__main__":
