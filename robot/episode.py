@@ -30,11 +30,14 @@ from robot.ground_truth import step_height_ahead_m, support_margin_m
 from robot.laser import LaserRangeFinder, terrain_ahead
 from robot.measurements import SensorNoise, error_measurements
 from robot.policy import DecisionPoint, SpeedSchedule
-from robot.sensors import limb_vertical_forces_n, torso_pitch_roll_rad
+from robot.sensors import ZmpFilter, limb_vertical_forces_n, torso_pitch_roll_rad
 from robot.simulation import Push, Simulation
 from robot.terrain import RoughGround, build_skeleton
 
 MEASUREMENTS = ("x1", "x2", "x3", "x4", "x5", "x6")
+#: A decision waits for this many measurement samples since the last one (and a first laser scan),
+#: so that a walker that has just started (standing, or after a transition) decides on what it senses.
+MIN_SAMPLES = 5
 
 
 @dataclass(frozen=True)
@@ -124,27 +127,30 @@ def run_episode(config: EpisodeConfig, policy=None) -> Episode:
     laser = LaserRangeFinder([ground], noise_std_m=config.laser_noise_m, seed=config.seed)
     rng = np.random.default_rng(config.seed)
     detector = FallDetector()
+    zmp = ZmpFilter()
     controller_every = round(config.controller_period_s / config.time_step_s)
     control_every = round(config.control_period_s / config.time_step_s)
     laser_every = round(config.laser_period_s / config.time_step_s)
     rows, decisions, errors = [], [], []
     scan, ahead, outcome, event = None, (np.nan, np.nan), "timeout", None
-    was_double_support = False
+    was_double_support, decision_due = False, True
     start = time.perf_counter()
     for k in range(round(config.duration_s / config.time_step_s)):
         if k % controller_every == 0:
             targets, rates, reference = motion.targets(sim.time_s, torso_pitch_roll_rad(robot))
-            entering = reference.is_double_support and not was_double_support
+            decision_due |= reference.is_double_support and not was_double_support
             was_double_support = reference.is_double_support
-            if entering and motion.mode == WALKING:
+            if decision_due and motion.mode == WALKING and scan is not None and len(errors) >= MIN_SAMPLES:
                 point = DecisionPoint(sim.time_s, motion.gait, motion.speed_mps, float(robot.skeleton.getCOM()[0]),
                                       _mean_errors(errors), scan)
                 decision = policy.decide(point)
                 motion.command(decision.gait, decision.speed_mps)
-                decisions.append({"time_s": sim.time_s, "gait": point.gait, "next_gait": decision.gait,
+                decisions.append({"time_s": sim.time_s, "cog_x_m": point.cog_x_m, "gait": point.gait,
+                                  "next_gait": decision.gait,
                                   "speed_cmd_mps": decision.speed_mps, **decision.details})
-                errors = []
+                errors, decision_due = [], False
         sim.step(targets, rates)
+        zmp.update(robot, config.time_step_s)
         if k % control_every:
             continue
         cog = robot.skeleton.getCOM()
@@ -153,10 +159,9 @@ def run_episode(config: EpisodeConfig, policy=None) -> Episode:
             scan = laser.scan(robot.head.getWorldTransform())
             x5, x6 = terrain_ahead(scan, [next_step_x])
             ahead = (float(x5[0]), float(x6[0]))
-        x = error_measurements(robot, reference.zmp_m, reference.cog_position_m, reference.torso_tilt_rad,
-                               config.noise, rng)
-        if motion.mode != TRANSITION:
-            errors.append(x)
+        x = error_measurements(robot, zmp.zmp_m, reference.zmp_m, reference.cog_position_m,
+                               reference.torso_tilt_rad, config.noise, rng)
+        errors = errors + [x] if motion.mode != TRANSITION else []  # a new walker decides on its own samples
         soles = {side: sole.getWorldTransform().translation() for side, sole in robot.soles.items()}
         event = detector.check(sim, reference.torso_tilt_rad)
         rows.append({

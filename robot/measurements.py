@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from robot.body import Robot
-from robot.sensors import measured_zmp, torso_rate_rad_s, torso_tilt_rad
+from robot.sensors import torso_rate_rad_s, torso_tilt_rad
 
 
 @dataclass(frozen=True)
@@ -38,10 +38,13 @@ class SensorNoise:
     rate_rad_s: float = 0.01
 
 
-def error_measurements(robot: Robot, zmp_reference_m, cog_reference_m, tilt_reference_rad: float,
+def error_measurements(robot: Robot, zmp_m, zmp_reference_m, cog_reference_m, tilt_reference_rad: float,
                        noise: SensorNoise, rng: np.random.Generator) -> np.ndarray:
-    """x1..x4 now, from the sensors and the references of the gait."""
-    zmp = measured_zmp(robot) + rng.normal(0.0, noise.zmp_m, 2)
+    """x1..x4 now, from the sensors and the references of the gait.
+
+    ``zmp_m`` is the measured ZMP (x, y), from a :class:`robot.sensors.ZmpFilter`.
+    """
+    zmp = np.asarray(zmp_m, dtype=float) + rng.normal(0.0, noise.zmp_m, 2)
     cog = robot.skeleton.getCOM()[:2] + rng.normal(0.0, noise.cog_m, 2)
     tilt = torso_tilt_rad(robot) + rng.normal(0.0, noise.tilt_rad)
     rate = torso_rate_rad_s(robot) + rng.normal(0.0, noise.rate_rad_s)

@@ -141,6 +141,7 @@ class LocomotionPolicy:
         details = {
             **{f"decision_x{i + 1}": float(v) for i, v in enumerate(now)},
             **{f"risk_{g}": float(risk[i, 0]) for i, g in enumerate(self.layer.gaits)},
+            **{f"peak_risk_{g}": float(risk[i].max()) for i, g in enumerate(self.layer.gaits)},
             **{f"reward_{g}": r for g, r in selection.rewards.items()},
             **{f"basis_speed_{g}_mps": v for g, v in self.layer.basis_speed_mps.items()},
         }

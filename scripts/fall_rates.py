@@ -28,7 +28,8 @@ from robot.course import Course
 from robot.episode import EpisodeConfig, run_episode
 from robot.terrain import Flat, RoughGround, Steps
 
-ROUGHNESS_M = {"2-5 mm": (0.002, 0.005), "4-8 mm": (0.004, 0.008), "8-12 mm": (0.008, 0.012)}
+ROUGHNESS_M = {"2-5 mm": (0.002, 0.005), "4-8 mm": (0.004, 0.008), "8-12 mm": (0.008, 0.012),
+               "12-16 mm": (0.012, 0.016)}
 SPEEDS_MPS = (0.04, 0.08, 0.12)
 FLAT_BEFORE_M = 0.5
 
@@ -68,10 +69,10 @@ def episode(args):
     return summary
 
 
-def table(episodes, rows, cell) -> list[str]:
-    lines = ["| terrain | " + " | ".join(f"{v:.2f} m/s" for v in SPEEDS_MPS) + " |", "|---|" + "---|" * len(SPEEDS_MPS)]
+def table(episodes, rows, speeds, cell) -> list[str]:
+    lines = ["| terrain | " + " | ".join(f"{v:.2f} m/s" for v in speeds) + " |", "|---|" + "---|" * len(speeds)]
     for name in rows:
-        cells = [cell([e for e in episodes if e["terrain"] == name and e["speed_mps"] == v]) for v in SPEEDS_MPS]
+        cells = [cell([e for e in episodes if e["terrain"] == name and e["speed_mps"] == v]) for v in speeds]
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
     return lines
 
@@ -86,19 +87,22 @@ def main(argv=None):
     parser.add_argument("--other-seeds", type=int, default=10, help="seeds per flat and steps cell")
     parser.add_argument("--rough-m", type=float, default=1.5)
     parser.add_argument("--window-steps", type=int, default=12)
+    parser.add_argument("--speeds", type=float, nargs="+", default=SPEEDS_MPS, help="[m/s]")
+    parser.add_argument("--roughness", nargs="+", default=list(ROUGHNESS_M), choices=list(ROUGHNESS_M))
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args(argv)
+    rough = {name: ROUGHNESS_M[name] for name in args.roughness}
     jobs = [(name, rough_course(heights, args.rough_m), speed, seed, args.rough_m, args.window_steps)
-            for (name, heights), speed, seed in product(ROUGHNESS_M.items(), SPEEDS_MPS, range(args.seeds))]
+            for (name, heights), speed, seed in product(rough.items(), args.speeds, range(args.seeds))]
     jobs += [(name, course, speed, seed, args.rough_m, args.window_steps) for (name, course), speed, seed in
-             product((("flat", flat_course()), ("50 mm steps", steps_course())), SPEEDS_MPS, range(args.other_seeds))]
+             product((("flat", flat_course()), ("50 mm steps", steps_course())), args.speeds, range(args.other_seeds))]
     with ProcessPoolExecutor(args.workers) as pool:
         episodes = list(pool.map(episode, jobs))
     print("Falls per episode:")
-    print("\n".join(table(episodes, [*ROUGHNESS_M, "flat", "50 mm steps"],
-                          lambda cell: f"{falls(cell)}/{len(cell)}")))
+    rows = [*rough, *(["flat", "50 mm steps"] if args.other_seeds else [])]
+    print("\n".join(table(episodes, rows, args.speeds, lambda cell: f"{falls(cell)}/{len(cell)}")))
     print(f"\nFalls per 100 steps on the boxes, and falls within the first {args.window_steps} steps on them:")
-    print("\n".join(table(episodes, ROUGHNESS_M, lambda cell: (
+    print("\n".join(table(episodes, rough, args.speeds, lambda cell: (
         f"{100 * falls(cell) / max(sum(e['rough_steps'] for e in cell), 1):.1f} per 100 "
         f"({sum(e['rough_steps'] for e in cell)} steps); "
         f"{sum(e['fell_in_window'] for e in cell)}/{len(cell)} in {args.window_steps}"))))

@@ -1,0 +1,48 @@
+"""The closed loop in DART: the locomotion layer picks the quadruped because of a step the laser sees."""
+
+import pytest
+
+from falling_risk import paper_model
+from robot.closed_loop import locomotion_policy, main, plot_fig10
+from robot.course import Course
+from robot.episode import EpisodeConfig, run_episode
+from robot.terrain import Flat, Steps
+
+STEP_X_M = 1.2
+
+
+def walk(course: Course, duration_s: float = 13.0):
+    return run_episode(EpisodeConfig(course=course, duration_s=duration_s), locomotion_policy(paper_model()))
+
+
+@pytest.fixture(scope="module")
+def towards_a_step():
+    return walk(Course("step_ahead", (Flat(STEP_X_M), Steps((0.05, -0.05), (0.3, 0.3)), Flat(1.0)), goal_m=2.4))
+
+
+def test_a_step_ahead_makes_the_biped_hand_over_to_the_quadruped_before_its_edge(towards_a_step):
+    decisions = towards_a_step.decisions
+    switches = decisions[decisions["next_gait"] == "quadruped"]
+    assert len(switches) == 1, decisions[["time_s", "cog_x_m", "next_gait"]]
+    switch = switches.iloc[0]
+    assert 0.6 < switch["cog_x_m"] < STEP_X_M  # decided before the edge, once it was near
+    before = decisions.iloc[0]
+    assert switch["reward_biped"] < switch["reward_quadruped"] < before["reward_biped"]
+    assert towards_a_step.log["mode"].iloc[-1] in ("stopping", "transition")
+    assert not towards_a_step.log["fall"].any()
+
+
+def test_on_flat_ground_the_same_walk_stays_biped_and_speeds_up():
+    flat = walk(Course("flat", (Flat(3.0),), goal_m=3.0))
+    assert (flat.decisions["next_gait"] == "biped").all()
+    assert flat.decisions["speed_cmd_mps"].iloc[-1] > flat.decisions["speed_cmd_mps"].iloc[0]
+
+
+def test_fig10_is_written(towards_a_step, tmp_path):
+    plot_fig10(towards_a_step, paper_model(), tmp_path / "fig10.png")
+    assert (tmp_path / "fig10.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_an_unknown_strategy_is_named():
+    with pytest.raises(SystemExit):
+        main(["--strategy", "random"])
