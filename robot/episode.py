@@ -1,10 +1,15 @@
 """One simulated episode: a course, a gait, a speed command, a seed, a duration.
 
-The runner steps the physics at 1 ms and the walking controller every 2 ms
-(the servos hold its targets and rates in between), and samples the measurement vector x1..x6, the privileged
-ground truth and the robot's state every control period (20 ms). The laser
-scans every 100 ms. The episode ends at the goal, at a fall or a divergence
-read off the physics (:mod:`robot.falls`), or at the end of its duration.
+The runner steps the physics at 1 ms and the controller every 2 ms (the
+servos hold its targets and rates in between; the force sensors' ZMP filter
+reads at the same rate), and samples the measurement vector x1..x6, the
+privileged ground truth and the robot's state every control period (20 ms).
+The laser scans every 100 ms. At every decision point of the gait in use
+(double support, or all four limbs down) a policy (:mod:`robot.policy`)
+sets the gait and the speed; a change of gait stops the walker, runs a
+transition and starts the other walker (:mod:`robot.gait.switcher`). The
+episode ends at the goal, at a fall or a divergence read off the physics
+(:mod:`robot.falls`), or at the end of its duration.
 
 Run ``python -m robot.episode --help`` for the command line: it writes the
 log as parquet and a plot of COG, ZMP, speed and x1..x6 against time.
@@ -28,7 +33,7 @@ from robot.falls import FallDetector
 from robot.gait.switcher import TRANSITION, WALKERS, WALKING, GaitSwitcher
 from robot.ground_truth import step_height_ahead_m, support_margin_m
 from robot.laser import LaserRangeFinder, terrain_ahead
-from robot.measurements import SensorNoise, error_measurements
+from robot.measurements import SensorNoise, error_measurements, support_shift_m
 from robot.policy import DecisionPoint, SpeedSchedule
 from robot.sensors import ZmpFilter, limb_vertical_forces_n, torso_pitch_roll_rad
 from robot.simulation import Push, Simulation
@@ -150,7 +155,8 @@ def run_episode(config: EpisodeConfig, policy=None) -> Episode:
                                   "speed_cmd_mps": decision.speed_mps, **decision.details})
                 errors, decision_due = [], False
         sim.step(targets, rates)
-        zmp.update(robot, config.time_step_s)
+        if k % controller_every == 0:
+            zmp.update(robot, config.controller_period_s)
         if k % control_every:
             continue
         cog = robot.skeleton.getCOM()
@@ -160,7 +166,7 @@ def run_episode(config: EpisodeConfig, policy=None) -> Episode:
             x5, x6 = terrain_ahead(scan, [next_step_x])
             ahead = (float(x5[0]), float(x6[0]))
         x = error_measurements(robot, zmp.zmp_m, reference.zmp_m, reference.cog_position_m,
-                               reference.torso_tilt_rad, config.noise, rng)
+                               reference.torso_tilt_rad, config.noise, rng, support_shift_m(robot, reference.soles_m))
         errors = errors + [x] if motion.mode != TRANSITION else []  # a new walker decides on its own samples
         soles = {side: sole.getWorldTransform().translation() for side, sole in robot.soles.items()}
         event = detector.check(sim, reference.torso_tilt_rad)
@@ -252,12 +258,13 @@ def plot_episode(episode: Episode, path) -> None:
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description="Run one simulated episode; write its log (parquet) and a plot.")
     parser.add_argument("--course", default="flat", help="bundled course name or TOML path")
+    parser.add_argument("--gait", default="biped", choices=sorted(WALKERS))
     parser.add_argument("--speed", type=float, default=0.08, help="commanded speed [m/s]")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--duration", type=float, default=60.0, help="[s]")
     parser.add_argument("--out", default="out/episode", help="folder for episode.parquet, episode.png")
     args = parser.parse_args(argv)
-    episode = run_episode(EpisodeConfig(course=args.course, speed_mps=args.speed, seed=args.seed,
+    episode = run_episode(EpisodeConfig(course=args.course, gait=args.gait, speed_mps=args.speed, seed=args.seed,
                                         duration_s=args.duration))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from robot.body import Robot
-from robot.sensors import torso_rate_rad_s, torso_tilt_rad
+from robot.sensors import BOTTOM_Z_M, CONTACT_FORCE_N, limb_loads, torso_rate_rad_s, torso_tilt_rad
 
 
 @dataclass(frozen=True)
@@ -38,14 +38,30 @@ class SensorNoise:
     rate_rad_s: float = 0.01
 
 
+def support_shift_m(robot: Robot, planned_soles_m) -> np.ndarray:
+    """How far (x, y) [m] the loaded soles stand from where the gait planned them, on average.
+
+    A robot measures its ZMP and COG relative to its feet, and its gait plans
+    them relative to the planned feet; the two frames part as the robot
+    slips or adjusts a step. Shifting the references by this puts them in
+    the frame of the feet as they are. Zero with no sole loaded.
+    """
+    loads = limb_loads(robot)
+    shifts = [sole.getWorldTransform().multiply([0.0, 0.0, BOTTOM_Z_M["sole"]])[:2] - planned_soles_m[side][:2]
+              for side, sole in robot.soles.items() if loads[f"{side}_sole"][1] >= CONTACT_FORCE_N]
+    return np.mean(shifts, axis=0) if shifts else np.zeros(2)
+
+
 def error_measurements(robot: Robot, zmp_m, zmp_reference_m, cog_reference_m, tilt_reference_rad: float,
-                       noise: SensorNoise, rng: np.random.Generator) -> np.ndarray:
+                       noise: SensorNoise, rng: np.random.Generator, support_shift=(0.0, 0.0)) -> np.ndarray:
     """x1..x4 now, from the sensors and the references of the gait.
 
-    ``zmp_m`` is the measured ZMP (x, y), from a :class:`robot.sensors.ZmpFilter`.
+    ``zmp_m`` is the measured ZMP (x, y), from a :class:`robot.sensors.ZmpFilter`;
+    ``support_shift`` moves the ZMP and COG references with the feet
+    (:func:`support_shift_m`).
     """
-    zmp = np.asarray(zmp_m, dtype=float) + rng.normal(0.0, noise.zmp_m, 2)
-    cog = robot.skeleton.getCOM()[:2] + rng.normal(0.0, noise.cog_m, 2)
+    zmp = np.asarray(zmp_m, dtype=float) - support_shift + rng.normal(0.0, noise.zmp_m, 2)
+    cog = robot.skeleton.getCOM()[:2] - support_shift + rng.normal(0.0, noise.cog_m, 2)
     tilt = torso_tilt_rad(robot) + rng.normal(0.0, noise.tilt_rad)
     rate = torso_rate_rad_s(robot) + rng.normal(0.0, noise.rate_rad_s)
     return np.array([

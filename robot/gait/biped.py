@@ -33,6 +33,8 @@ adjustment but no compliance, 3 with the compliance but no step adjustment.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from robot.body import LEG_JOINTS, SIDES, Robot
@@ -80,11 +82,13 @@ class BipedWalker:
         support, turn their ankles at the rate of the sole's measured
         pressure moment about its centre over this damping, so a sole that
         lands across a box edge settles onto it while the other sole holds
-        the body. The stance sole of single support keeps its offset: there
-        the ankle torque is what balances the body.
+        the body. The stance sole of single support does not follow its
+        moment: there the ankle torque is what balances the body.
     ankle_return_s : float
-        Time constant with which a compliant sole's ankle offset relaxes to
-        zero, so that a lifted foot lands flat again.
+        Time constant with which every ankle offset relaxes to zero, the
+        stance sole's too: there an offset leans the whole body, and a held
+        one grew from step to step (at 0.04 m/s the torso leaned 0.1 rad
+        after 36 s of flat ground, and the robot fell).
     step_gain : float
         Step adjustment (0 turns it off): the swing foot lands beside its
         planned spot by this gain x the lateral capture-point error read from
@@ -200,7 +204,10 @@ class BipedWalker:
         if dt_s > 0:
             rates = (targets - self._previous[1]) / dt_s
         self._previous = (time_s, targets)
-        return targets, rates, reference
+        commanded = {side: dataclasses.replace(foot, position_m=foot.position_m + self._step_shift_m[side])
+                     for side, foot in (("left", reference.left_foot), ("right", reference.right_foot))}
+        return targets, rates, dataclasses.replace(reference, left_foot=commanded["left"],
+                                                   right_foot=commanded["right"])
 
     def _foot_force_control(self, reference, dt_s: float) -> dict[str, float]:
         """Sole height offsets [m] per side that steer the measured load split towards the plan's.
@@ -235,11 +242,12 @@ class BipedWalker:
         blend = min(dt_s / self.force_filter_s, 1.0)
         for side, moment_nm in _sole_pressure_moments_nm(self.robot).items():
             self._sole_moment_nm[side] += blend * (moment_nm - self._sole_moment_nm[side])
-            if side != self._swing_side:
-                continue
-            mx, my = self._sole_moment_nm[side]
+            follow = np.zeros(2)
+            if side == self._swing_side:
+                mx, my = self._sole_moment_nm[side]
+                follow = np.array([-mx, my]) / self.ankle_damping_nm_s_per_rad
             offset = self._ankle_offset_rad[side]
-            offset += dt_s * (np.array([-mx, my]) / self.ankle_damping_nm_s_per_rad - offset / self.ankle_return_s)
+            offset += dt_s * (follow - offset / self.ankle_return_s)
 
     def _step_adjustment(self, reference, dt_s: float, tilt_rad: np.ndarray) -> None:
         """Move the swing foot's landing sideways by the capture-point error of the leaning body.

@@ -148,6 +148,7 @@ class CrawlReference:
     cog_position_m: np.ndarray
     zmp_m: np.ndarray
     torso_tilt_rad: float
+    soles_m: dict  #: side -> planned bottom centre of that sole (the frame x1 and x2 are measured in)
 
     @property
     def is_double_support(self) -> bool:
@@ -463,7 +464,9 @@ class CrawlWalker:
         self._previous = (time_s, targets)
         cog = np.append(cog_xy, self._ground_z_m + height_m)
         zmp = np.append(zmp_xy, self._ground_z_m)
-        return targets, rates, CrawlReference(time_s, phase, self._step_index, stance, swing, cog, zmp, torso_tilt)
+        soles = {side: self._ends[f"{side}_rear"].copy() for side in SIDES}
+        return targets, rates, CrawlReference(time_s, phase, self._step_index, stance, swing, cog, zmp, torso_tilt,
+                                              soles)
 
     # --- phases --------------------------------------------------------------------------------
     def _advance(self, time_s: float) -> None:

@@ -121,6 +121,11 @@ class WalkReference:
         return self.stance == "both"
 
     @property
+    def soles_m(self) -> dict[str, np.ndarray]:
+        """Where the plan puts each sole's bottom centre (the frame x1 and x2 are measured in)."""
+        return {"left": self.left_foot.position_m, "right": self.right_foot.position_m}
+
+    @property
     def torso_tilt_rad(self) -> float:
         """The biped keeps its torso upright: the tilt x3 is measured from 0."""
         return 0.0

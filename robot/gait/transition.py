@@ -88,6 +88,7 @@ class TransitionReference:
     zmp_m: np.ndarray
     torso_tilt_rad: float
     segment: str  #: the part of the transition under way (see the module docstring)
+    soles_m: dict  #: side -> bottom centre of that sole, where it stands throughout
 
     @property
     def is_double_support(self) -> bool:
@@ -199,8 +200,9 @@ class Transition:
         cog = self._world(self._cog_m(trunk, targets))
         zmp = cog.copy()
         zmp[2] = self._origin_m[2]
+        soles = {side: self._world(self._ends[f"{side}_rear"]) for side in SIDES}
         reference = TransitionReference(time_s, "transition", 0, stance, cog, zmp, abs(trunk[2] + trunk[3]),
-                                        segment.name)
+                                        segment.name, soles)
         return targets, rates, reference
 
     # --- planning -------------------------------------------------------------------------------
