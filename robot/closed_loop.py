@@ -22,7 +22,7 @@ import numpy as np
 
 from falling_risk import FallingRiskModel
 from falling_risk.demo import DEFAULT_MODEL
-from robot.episode import Episode, EpisodeConfig, run_episode
+from robot.episode import Episode, EpisodeConfig, run_episode, save_panels
 from robot.gait.switcher import WALKERS
 from robot.locomotion.forecast import FallingRiskForecast
 from robot.locomotion.parameters import LocomotionParameters
@@ -84,14 +84,7 @@ def plot_fig10(episode: Episode, model: FallingRiskModel, path) -> None:
     axes[3].set_xlabel("time [s]")
     s = episode.summary
     axes[0].set_title(f"{s['course']}: {s['outcome']} at {s['time_s']:.1f} s, {s['transitions']} transitions")
-    for ax in axes:
-        for start, end, to in episode.transitions:
-            ax.axvspan(start, end, color="0.85", zorder=0)
-        ax.legend(fontsize=7, loc="upper left")
-        ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_panels(fig, axes, path, episode.transitions)
 
 
 def main(argv=None) -> None:

@@ -2,7 +2,7 @@
 
 The runner steps the physics at 1 ms and the controller every 2 ms (the
 servos hold its targets and rates in between; the force sensors' ZMP filter
-reads at the same rate), and samples the measurement vector x1..x6, the
+reads every other controller period, 4 ms), and samples the measurement vector x1..x6, the
 privileged ground truth and the robot's state every control period (20 ms).
 The laser scans every 100 ms. At every decision point of the gait in use
 (double support, or all four limbs down) a policy (:mod:`robot.policy`)
@@ -155,8 +155,8 @@ def run_episode(config: EpisodeConfig, policy=None) -> Episode:
                                   "speed_cmd_mps": decision.speed_mps, **decision.details})
                 errors, decision_due = [], False
         sim.step(targets, rates)
-        if k % controller_every == 0:
-            zmp.update(robot, config.controller_period_s)
+        if k % (2 * controller_every) == 0:
+            zmp.update(robot, 2 * config.controller_period_s)
         if k % control_every:
             continue
         cog = robot.skeleton.getCOM()
@@ -247,7 +247,16 @@ def plot_episode(episode: Episode, path) -> None:
     s = episode.summary
     axes[0].set_title(f"{s['course']}, {s['gait']}, seed {s['seed']}: {s['outcome']} at {s['time_s']} s "
                       f"{s['event_reason']}".strip())
+    save_panels(fig, axes, path, episode.transitions)
+
+
+def save_panels(fig, axes, path, transitions=()) -> None:
+    """Legends, grids and the transitions (start, end, to gait) shaded on every panel; write the PNG."""
+    import matplotlib.pyplot as plt
+
     for ax in axes:
+        for start_s, end_s, _ in transitions:
+            ax.axvspan(start_s, end_s, color="0.85", zorder=0)
         ax.legend(fontsize=7, loc="upper left")
         ax.grid(alpha=0.3)
     fig.tight_layout()

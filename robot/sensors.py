@@ -29,15 +29,17 @@ def limb_loads(robot: Robot) -> dict[str, tuple[np.ndarray, float]]:
     loads = {}
     for name, body in robot.limb_ends().items():
         wrench = body.getParentJoint().getWrenchToChildBodyNode()  # [torque; force] in the end's frame
+        transform = body.getWorldTransform()
+        rotation = transform.rotation()
         torque = wrench[:3]
-        force = wrench[3:] + body.getWorldTransform().rotation().T @ [0.0, 0.0, body.getMass() * GRAVITY_MPS2]
+        force = wrench[3:] + rotation[2] * (body.getMass() * GRAVITY_MPS2)  # + R^T (0, 0, m g)
         normal = force[2]  # along the bottom face's normal
         if normal < CONTACT_FORCE_N:
             loads[name] = (np.full(3, np.nan), max(normal, 0.0))
             continue
         z = BOTTOM_Z_M[name.split("_")[1]]
         local = np.array([(z * force[0] - torque[1]) / normal, (torque[0] + z * force[1]) / normal, z])
-        loads[name] = (body.getWorldTransform().multiply(local), normal)
+        loads[name] = (rotation @ local + transform.translation(), normal)
     return loads
 
 

@@ -15,8 +15,9 @@ ground (the step period is fixed, 1 s, so the step length is the speed):
 - falls within the first ``--window-steps`` steps on the boxes, the same
   walking time at every speed.
 
-Run: ``python scripts/fall_rates.py --seeds 20`` (about 20 min on 2 cores);
-it prints markdown tables and, as its last line, JSON.
+Run: ``python scripts/fall_rates.py`` (10 seeds per cell, 1 m of boxes,
+0.04-0.16 m/s; about 25 min on 2 cores); it prints markdown tables and, as
+its last line, JSON.
 """
 
 import argparse
@@ -30,7 +31,7 @@ from robot.terrain import Flat, RoughGround, Steps
 
 ROUGHNESS_M = {"2-5 mm": (0.002, 0.005), "4-8 mm": (0.004, 0.008), "8-12 mm": (0.008, 0.012),
                "12-16 mm": (0.012, 0.016)}
-SPEEDS_MPS = (0.04, 0.08, 0.12)
+SPEEDS_MPS = (0.04, 0.08, 0.12, 0.16)  #: the layer's range, and one step beyond it
 FLAT_BEFORE_M = 0.5
 
 
@@ -70,9 +71,11 @@ def episode(args):
 
 
 def table(episodes, rows, speeds, cell) -> list[str]:
+    """A markdown table: one row per terrain name (``"all boxes"`` pools every box height), one column per speed."""
     lines = ["| terrain | " + " | ".join(f"{v:.2f} m/s" for v in speeds) + " |", "|---|" + "---|" * len(speeds)]
     for name in rows:
-        cells = [cell([e for e in episodes if e["terrain"] == name and e["speed_mps"] == v]) for v in speeds]
+        names = [n for n in ROUGHNESS_M] if name == "all boxes" else [name]
+        cells = [cell([e for e in episodes if e["terrain"] in names and e["speed_mps"] == v]) for v in speeds]
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
     return lines
 
@@ -81,31 +84,55 @@ def falls(episodes) -> int:
     return sum(e["outcome"] == "fall" for e in episodes)
 
 
+def per_step(episodes, window_steps: int) -> str:
+    """Falls per 100 steps on the boxes (95 % interval, Poisson), and falls within the first window."""
+    n, steps = falls(episodes), max(sum(e["rough_steps"] for e in episodes), 1)
+    low, high = (100 * q / steps for q in poisson_interval(n))
+    return (f"{100 * n / steps:.1f} [{low:.1f}, {high:.1f}] per 100 of {steps}; "
+            f"{sum(e['fell_in_window'] for e in episodes)}/{len(episodes)} in {window_steps}")
+
+
+def poisson_interval(count: int, level: float = 0.95) -> tuple[float, float]:
+    """Exact (Garwood) interval of a Poisson count."""
+    from scipy.stats import chi2
+
+    tail = (1 - level) / 2
+    low = chi2.ppf(tail, 2 * count) / 2 if count else 0.0
+    return low, chi2.ppf(1 - tail, 2 * count + 2) / 2
+
+
+def print_tables(episodes, rough, speeds, window_steps: int) -> None:
+    names = {e["terrain"] for e in episodes}
+    print("Falls per episode:")
+    rows = [*rough, *(n for n in ("flat", "50 mm steps") if n in names)]
+    print("\n".join(table(episodes, rows, speeds, lambda cell: f"{falls(cell)}/{len(cell)}")))
+    print(f"\nFalls per 100 steps on the boxes, and falls within the first {window_steps} steps on them:")
+    print("\n".join(table(episodes, [*rough, "all boxes"], speeds, lambda cell: per_step(cell, window_steps))))
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, default=20, help="seeds per rough-ground cell")
+    parser.add_argument("--seeds", type=int, default=10, help="seeds per rough-ground cell")
     parser.add_argument("--other-seeds", type=int, default=10, help="seeds per flat and steps cell")
-    parser.add_argument("--rough-m", type=float, default=1.5)
+    parser.add_argument("--rough-m", type=float, default=1.0, help="length of the boxes [m]")
     parser.add_argument("--window-steps", type=int, default=12)
     parser.add_argument("--speeds", type=float, nargs="+", default=SPEEDS_MPS, help="[m/s]")
     parser.add_argument("--roughness", nargs="+", default=list(ROUGHNESS_M), choices=list(ROUGHNESS_M))
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--tables-from", help="print the tables of an earlier run from its JSON line, run nothing")
     args = parser.parse_args(argv)
     rough = {name: ROUGHNESS_M[name] for name in args.roughness}
+    if args.tables_from:
+        with open(args.tables_from) as file:
+            print_tables(json.loads(file.readlines()[-1])["episodes"], rough, args.speeds, args.window_steps)
+        return
     jobs = [(name, rough_course(heights, args.rough_m), speed, seed, args.rough_m, args.window_steps)
             for (name, heights), speed, seed in product(rough.items(), args.speeds, range(args.seeds))]
     jobs += [(name, course, speed, seed, args.rough_m, args.window_steps) for (name, course), speed, seed in
              product((("flat", flat_course()), ("50 mm steps", steps_course())), args.speeds, range(args.other_seeds))]
     with ProcessPoolExecutor(args.workers) as pool:
         episodes = list(pool.map(episode, jobs))
-    print("Falls per episode:")
-    rows = [*rough, *(["flat", "50 mm steps"] if args.other_seeds else [])]
-    print("\n".join(table(episodes, rows, args.speeds, lambda cell: f"{falls(cell)}/{len(cell)}")))
-    print(f"\nFalls per 100 steps on the boxes, and falls within the first {args.window_steps} steps on them:")
-    print("\n".join(table(episodes, rough, args.speeds, lambda cell: (
-        f"{100 * falls(cell) / max(sum(e['rough_steps'] for e in cell), 1):.1f} per 100 "
-        f"({sum(e['rough_steps'] for e in cell)} steps); "
-        f"{sum(e['fell_in_window'] for e in cell)}/{len(cell)} in {args.window_steps}"))))
+    print_tables(episodes, rough, args.speeds, args.window_steps)
     print(json.dumps({"episodes": episodes}))
 
 

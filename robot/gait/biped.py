@@ -39,12 +39,13 @@ import numpy as np
 
 from robot.body import LEG_JOINTS, SIDES, Robot
 from robot.body_spec import ANKLE_HEIGHT_M, SOLE
-from robot.gait.lipm import LipmWalkPlanner
+from robot.gait.lipm import FootPose, LipmWalkPlanner
 from robot.kinematics import leg_inverse_kinematics, pelvis_position_for_cog_m
 from robot.sensors import CONTACT_FORCE_N, sole_normal_forces_n
 from robot.simulation import GRAVITY_MPS2
 
 _STEP_PERIOD_S = LipmWalkPlanner().step_period_s  # of the default timing
+_LEVEL = np.eye(3)  # pelvis and soles are kept level
 #: Arm pose while walking: slightly spread so the hands clear the thighs [rad].
 ARM_POSE_RAD = {"shoulder_roll": 0.15, "elbow": -0.2}
 
@@ -195,7 +196,7 @@ class BipedWalker:
         self._step_adjustment(reference, dt_s, np.asarray(tilt_rad, dtype=float))
         for side, foot in (("left", reference.left_foot), ("right", reference.right_foot)):
             sole = foot.position_m + [0.0, 0.0, raise_m[side]] + self._step_shift_m[side]
-            legs = leg_inverse_kinematics(side, pelvis, np.eye(3), sole, np.eye(3), clamp=True)
+            legs = leg_inverse_kinematics(side, pelvis, _LEVEL, sole, _LEVEL, clamp=True)
             if reference.stance in (side, "both"):
                 legs[4:6] += correction
             legs[4:6] += self._ankle_offset_rad[side]
@@ -204,7 +205,7 @@ class BipedWalker:
         if dt_s > 0:
             rates = (targets - self._previous[1]) / dt_s
         self._previous = (time_s, targets)
-        commanded = {side: dataclasses.replace(foot, position_m=foot.position_m + self._step_shift_m[side])
+        commanded = {side: FootPose(foot.position_m + self._step_shift_m[side], foot.velocity_mps, foot.yaw_rad)
                      for side, foot in (("left", reference.left_foot), ("right", reference.right_foot))}
         return targets, rates, dataclasses.replace(reference, left_foot=commanded["left"],
                                                    right_foot=commanded["right"])
