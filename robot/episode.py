@@ -167,7 +167,10 @@ def run_episode(config: EpisodeConfig, policy=None) -> Episode:
             ahead = (float(x5[0]), float(x6[0]))
         x = error_measurements(robot, zmp.zmp_m, reference.zmp_m, reference.cog_position_m,
                                reference.torso_tilt_rad, config.noise, rng, support_shift_m(robot, reference.soles_m))
-        errors = errors + [x] if motion.mode != TRANSITION else []  # a new walker decides on its own samples
+        if motion.mode == TRANSITION:
+            errors = []  # the walker that takes over decides on its own samples
+        else:
+            errors.append(x)
         soles = {side: sole.getWorldTransform().translation() for side, sole in robot.soles.items()}
         event = detector.check(sim, reference.torso_tilt_rad)
         rows.append({
