@@ -127,6 +127,20 @@ def torso_pitch_roll_rad(robot: Robot) -> tuple[float, float]:
     return float(np.arctan2(up[0], up[2])), float(np.arctan2(-up[1], up[2]))
 
 
+def torso_side_roll_rad(robot: Robot) -> float:
+    """Roll of the torso about the horizontal forward axis [rad], left side up positive, from the IMU's orientation.
+
+    The rise of the torso's left axis, which is how far the body has rolled
+    over on its limbs: unlike the roll of its up axis
+    (:func:`torso_pitch_roll_rad`), which a yaw of a trunk pitched
+    forward by p shows as a roll tan(p) times as large (1.7x at 1.05 rad,
+    3x at 1.25 rad), it does not change when the body turns about the
+    vertical. The crawl turns slowly as its limbs slip, and levelling that
+    phantom roll rolled the body over.
+    """
+    return float(np.arcsin(np.clip(robot.torso.getWorldTransform().rotation()[2, 1], -1.0, 1.0)))
+
+
 def torso_rate_rad_s(robot: Robot) -> float:
     """Norm of the torso's roll and pitch rate (the horizontal part of its angular velocity) [rad/s]."""
     omega = robot.torso.getAngularVelocity()  # world frame

@@ -15,8 +15,8 @@ import numpy as np
 
 from robot.course import Course
 from robot.falls import FallDetector
-from robot.gait.crawl import LIMBS, CrawlWalker
-from robot.sensors import measured_zmp, torso_pitch_roll_rad
+from robot.gait.crawl import SPLAYED_STANCE, CrawlStance, CrawlWalker
+from robot.sensors import measured_zmp, torso_pitch_roll_rad, torso_side_roll_rad
 from robot.simulation import Simulation
 from robot.terrain import Flat, RoughGround, Steps, build_skeleton
 
@@ -28,6 +28,9 @@ COURSES = {
                                                                     density_per_m2=20.0, seed=seed), Flat(1.0)),
                                  goal_m=3.0),
 }
+
+
+STANCES = {"default": CrawlStance(), "splayed": SPLAYED_STANCE}
 
 
 def trial(course: str, speed_mps: float, seed: int = 0, distance_m: float = 2.5, max_s: float | None = None,
@@ -51,7 +54,7 @@ def trial(course: str, speed_mps: float, seed: int = 0, distance_m: float = 2.5,
         if k % 20:
             continue
         cog = sim.robot.skeleton.getCOM()
-        pitch, roll = torso_pitch_roll_rad(sim.robot)
+        pitch, roll = torso_pitch_roll_rad(sim.robot)[0], torso_side_roll_rad(sim.robot)
         loads = walker.limb_loads_n()
         rows.append((sim.time_s, reference.is_double_support, min(loads[limb] for limb in reference.stance),
                      pitch - reference.torso_tilt_rad, roll, *(cog[:2] - reference.cog_position_m[:2]),
@@ -76,6 +79,7 @@ def trial(course: str, speed_mps: float, seed: int = 0, distance_m: float = 2.5,
         "min_load_stance_n": round(float(settled[:, 2].min()), 1),
         "cog_err_rms_m": [round(float(np.sqrt(np.nanmean(settled[:, i] ** 2))), 3) for i in (5, 6)],
         "zmp_err_rms_m": [round(float(np.sqrt(np.nanmean(settled[:, i] ** 2))), 3) for i in (7, 8)],
+        "final_yaw_rad": round(float(np.arctan2(*sim.robot.pelvis.getWorldTransform().rotation()[[1, 0], 0])), 3),
         "wall_s": round(time.perf_counter() - wall, 1),
     }
 
@@ -87,9 +91,11 @@ def main(argv=None) -> None:
     parser.add_argument("--seeds", type=int, nargs="+", default=[0])
     parser.add_argument("--distance", type=float, default=2.5, help="COG travel to reach [m]")
     parser.add_argument("--max-s", type=float, default=None, help="simulated time limit [s]")
+    parser.add_argument("--stance", choices=sorted(STANCES), default="default")
     args = parser.parse_args(argv)
     for seed in args.seeds:
-        print(json.dumps(trial(args.course, args.speed, seed, args.distance, args.max_s)), flush=True)
+        print(json.dumps(trial(args.course, args.speed, seed, args.distance, args.max_s,
+                               stance=STANCES[args.stance]) | {"stance": args.stance}), flush=True)
 
 
 if __name__ == "__main__":

@@ -1,14 +1,29 @@
 """The intermittent crawl in DART: fast checks that would fail if crawling broke."""
 
+import dartpy as dart
 import numpy as np
 import pytest
 
 from robot.body import build_robot
 from robot.falls import FallDetector
-from robot.gait.crawl import (CYCLE, LIMBS, STANDING, CrawlWalker, flat_hand_arm_angles_rad,
-                              limb_normal_forces_n)
-from robot.kinematics import arm_forward_kinematics, arm_inverse_kinematics, rotation_y
-from robot.sensors import torso_pitch_roll_rad
+from robot.gait.crawl import (
+    CYCLE,
+    LIMBS,
+    SPLAYED_STANCE,
+    STANDING,
+    CrawlWalker,
+    flat_hand_arm_angles_rad,
+    limb_normal_forces_n,
+    stance_positions,
+)
+from robot.kinematics import (
+    arm_forward_kinematics,
+    arm_inverse_kinematics,
+    rotation_x,
+    rotation_y,
+    rotation_z,
+)
+from robot.sensors import torso_pitch_roll_rad, torso_side_roll_rad
 from robot.simulation import Simulation
 from robot.terrain import Flat, Terrain, build_skeleton
 
@@ -81,6 +96,30 @@ def test_the_start_stance_stands_on_all_four_limbs():
     assert min(loads.values()) > 20.0
 
 
+def test_a_turn_of_the_pitched_trunk_does_not_read_as_a_roll():
+    robot = build_robot()
+    for yaw, roll in ((0.0, 0.0), (0.2, 0.0), (0.2, 0.1), (-0.3, -0.1)):
+        q = np.zeros(robot.skeleton.getNumDofs())
+        transform = dart.math.Isometry3()
+        transform.set_rotation(rotation_z(yaw) @ rotation_x(roll) @ rotation_y(1.25))
+        q[:6] = dart.dynamics.FreeJoint.convertToPositions(transform)
+        robot.skeleton.setPositions(q)
+        assert torso_side_roll_rad(robot) == pytest.approx(roll, abs=1e-9)
+
+
+def test_the_splayed_stance_keeps_the_knees_high_and_clear_of_the_trunk():
+    sim = Simulation([])
+    robot = sim.robot
+    robot.skeleton.setPositions(stance_positions(robot, SPLAYED_STANCE))
+    for side in ("left", "right"):
+        shank = robot.skeleton.getBodyNode(f"{side}_shank")
+        knee = shank.getWorldTransform().multiply(shank.getParentJoint().getTransformFromChildBodyNode().translation())
+        assert knee[2] > 0.15  # well above a 50 mm step
+    result = dart.collision.CollisionResult()
+    sim.world.checkCollision(sim.world.getConstraintSolver().getCollisionOption(), result)
+    assert result.getNumContacts() == 0
+
+
 def test_from_robot_takes_the_origin_where_the_soles_stand():
     robot = build_robot()
     robot.skeleton.setPositions(CrawlWalker(robot, origin_m=(0.3, 0.1, 0.02)).initial_positions(ground_z_m=0.02))
@@ -145,8 +184,10 @@ def test_a_stop_ends_standing_in_the_nominal_stance_and_a_speed_starts_again(sto
     assert trace[last][0].time_s < 12.1 and trace[-1][0].phase != STANDING  # until the new speed
     reference, _, cog, ends = trace[last]
     assert reference.is_double_support and reference.stance == frozenset(LIMBS)
+    axis = (ends["left_front"] + ends["right_front"] - ends["left_rear"] - ends["right_rear"])[:2]
+    axis /= np.linalg.norm(axis)  # the body's own forward: the crawl has no heading control and turns ~0.1 rad
     for kind in ("rear", "front"):  # each limb beside its partner (the plan's exactly; the hands slip ~2 cm)
-        assert abs(ends[f"left_{kind}"][0] - ends[f"right_{kind}"][0]) < 0.025
+        assert abs((ends[f"left_{kind}"] - ends[f"right_{kind}"])[:2] @ axis) < 0.025
     middle = np.mean([end[:2] for end in ends.values()], axis=0)
     assert np.allclose(cog[:2], middle, atol=0.025)  # the real COG over the real limbs' middle
     assert last - first > 50  # standing for over a second, at rest: the COG moved < 5 mm in the last one

@@ -34,7 +34,8 @@ Position-servoed limbs give the trunk no attitude of its own: the limb
 heights the plan holds drift from the real ground with every landing (a
 limb lands wherever its force sensor reads ``touch_force_n``, a few mm off),
 and the trunk rolls by that error over the stance width. So the measured
-torso pitch and roll (IMU) slowly move the limb heights along the two tilt
+torso pitch and roll (IMU; the roll about the horizontal forward axis,
+:func:`torso_side_roll_rad`) slowly move the limb heights along the two tilt
 modes until the trunk holds the planned attitude; twist, tilts and lift
 are independent modes of the four heights, so the loops do not fight. The
 pelvis is placed for the COG of the body model in the commanded pose (the
@@ -76,9 +77,10 @@ from robot.kinematics import (
     WRIST_ABOVE_HAND_M,
     leg_inverse_kinematics,
     rotation_y,
+    rotation_z,
     shoulder_position_m,
 )
-from robot.sensors import BOTTOM_Z_M
+from robot.sensors import BOTTOM_Z_M, torso_side_roll_rad
 from robot.simulation import GRAVITY_MPS2
 
 LIMBS = ("left_rear", "left_front", "right_rear", "right_front")
@@ -108,8 +110,9 @@ class CrawlStance:
     them under it, a lifted thigh folds into the forward-pitched torso; with
     the torso pitched less than about 1 rad the arms are nearly straight and
     a hand carried forward no longer reaches the ground. So the torso
-    pitches 1.05 rad, past the 1.0 rad default fall limit of
-    ``robot.falls.FallDetector``: judge the crawl with a larger one.
+    pitches 1.05 rad (falls are judged against this planned tilt).
+    :data:`SPLAYED_STANCE` turns the toes, and with them the knees, outward
+    instead, so the soles can stand under the pelvis.
     """
 
     pelvis_m: tuple[float, float] = (0.15, 0.30)  #: pelvis centre ahead of and above the soles' middle
@@ -118,6 +121,7 @@ class CrawlStance:
     sole_y_m: float = 0.06  #: soles left/right of the middle, as the biped stands
     hand_x_m: float = 0.45  #: hands ahead of the soles
     hand_y_m: float = 0.16  #: hands left/right of the middle, under the shoulders
+    sole_yaw_rad: float = 0.0  #: toes turned outward, which turns the knees out beside the torso
 
     def limb_ends_m(self) -> dict[str, np.ndarray]:
         """Bottom centres of the four limb ends, soles' middle at the origin."""
@@ -129,6 +133,15 @@ class CrawlStance:
         }
 
 
+#: A stance for steps and rough ground. The toes turn 1.3 rad outward, so the knees point sideways and a lifted
+#: thigh folds beside the torso rather than into it: the soles then stand only 0.07 m behind the pelvis, the
+#: knees 0.21 m above the ground (0.07 m in the default stance, whose shanks came down on the paper's 50 mm step
+#: platform) and the stance is 0.30 m from the soles' front to the hands' back, no longer than that platform.
+#: The torso pitches 1.25 rad and the arms reach the ground at 85 % of their length (89 % in the default).
+SPLAYED_STANCE = CrawlStance(pelvis_m=(0.071, 0.33), pelvis_pitch_rad=0.8, lumbar_pitch_rad=0.45, sole_y_m=0.12,
+                             hand_x_m=0.42, sole_yaw_rad=1.3)
+
+
 @dataclass(frozen=True)
 class CrawlReference:
     """What the crawl plans at one instant (the counterpart of the biped's ``WalkReference``).
@@ -136,7 +149,7 @@ class CrawlReference:
     ``phase`` is one of :data:`CYCLE` or :data:`STANDING`; ``stance`` is
     the set of supporting limbs; ``step_index`` counts limb moves; ``swing``
     names the moving limb, or is None; ``torso_tilt_rad`` is the planned
-    angle between the torso's up axis and vertical (about 1.05 rad, more on
+    angle between the torso's up axis and vertical (about 1.05 rad, 1.25 in :data:`SPLAYED_STANCE`, more on
     a downhill plane), against which a fall detector judges the real tilt.
     """
 
@@ -223,14 +236,15 @@ def flat_hand_arm_angles_rad(shoulder_m, torso_rotation, hand_m) -> np.ndarray:
 
 
 def whole_body_targets(robot: Robot, pelvis_m, pelvis_pitch_rad: float, lumbar_pitch_rad: float,
-                       limb_ends_m: dict[str, np.ndarray], arm_pose_rad: dict[str, np.ndarray] | None = None
-                       ) -> np.ndarray:
+                       limb_ends_m: dict[str, np.ndarray], arm_pose_rad: dict[str, np.ndarray] | None = None,
+                       sole_yaw_rad: float = 0.0) -> np.ndarray:
     """Servo targets [rad] (actuated DOF order) for a trunk pose and the limb ends placed flat.
 
     ``limb_ends_m`` maps limb names (:data:`LIMBS`) to bottom-centre
     positions; the legs are always placed, the arms (hands level, see
     :func:`flat_hand_arm_angles_rad`) unless
-    ``arm_pose_rad`` gives their five angles per side instead.
+    ``arm_pose_rad`` gives their five angles per side instead. The soles
+    lie flat, toes turned ``sole_yaw_rad`` outward.
     """
     actuated = sorted(robot.dof.values())
     column = {name: actuated.index(index) for name, index in robot.dof.items()}
@@ -239,7 +253,8 @@ def whole_body_targets(robot: Robot, pelvis_m, pelvis_pitch_rad: float, lumbar_p
     torso_rotation = rotation_y(pelvis_pitch_rad + lumbar_pitch_rad)
     targets[column["lumbar_pitch"]] = lumbar_pitch_rad
     for side in SIDES:
-        legs = leg_inverse_kinematics(side, pelvis_m, pelvis_rotation, limb_ends_m[f"{side}_rear"], np.eye(3),
+        sole_rotation = rotation_z(sole_yaw_rad if side == "left" else -sole_yaw_rad)
+        legs = leg_inverse_kinematics(side, pelvis_m, pelvis_rotation, limb_ends_m[f"{side}_rear"], sole_rotation,
                                       clamp=True)
         targets[[column[f"{side}_{j}"] for j in LEG_JOINTS]] = legs
         if arm_pose_rad is not None:
@@ -258,7 +273,8 @@ def stance_positions(robot: Robot, stance: CrawlStance, origin_m=(0.0, 0.0, 0.0)
     ends = {limb: origin + end for limb, end in stance.limb_ends_m().items()}
     q = np.zeros(robot.skeleton.getNumDofs())
     q[sorted(robot.dof.values())] = whole_body_targets(robot, pelvis, stance.pelvis_pitch_rad,
-                                                       stance.lumbar_pitch_rad, ends)
+                                                       stance.lumbar_pitch_rad, ends,
+                                                       sole_yaw_rad=stance.sole_yaw_rad)
     q[1] = stance.pelvis_pitch_rad  # the free joint's rotation vector: a pitch about y
     q[3:6] = pelvis
     return q
@@ -431,7 +447,9 @@ class CrawlWalker:
     def targets(self, time_s: float, tilt_rad=(0.0, 0.0)):
         """(joint targets [rad], joint rates [rad/s], reference) at ``time_s``.
 
-        ``tilt_rad`` is the torso's measured (pitch, roll) from the IMU.
+        ``tilt_rad`` is the torso's measured (pitch, roll) from the IMU; the
+        attitude control takes the pitch from it and the roll from
+        :func:`torso_side_roll_rad`, which a turn of the body does not fake.
         """
         dt_s = time_s - self._previous[0] if self._previous is not None else 0.0
         self._read_loads(dt_s)
@@ -456,7 +474,8 @@ class CrawlWalker:
         self._follow_ground(dt_s)
         pelvis = np.array([*(cog_xy - self._cog_offset_m[:2]),
                            self._ground_z_m + self.stance.pelvis_m[1]])
-        targets = whole_body_targets(self.robot, pelvis, pitch, self.stance.lumbar_pitch_rad, self._ends)
+        targets = whole_body_targets(self.robot, pelvis, pitch, self.stance.lumbar_pitch_rad, self._ends,
+                                     sole_yaw_rad=self.stance.sole_yaw_rad)
         self._update_cog_model(pelvis, pitch, targets)
         rates = np.zeros_like(targets)
         if dt_s > 0:
@@ -610,10 +629,11 @@ class CrawlWalker:
         """
         if not math.isfinite(self.attitude_return_s):
             return
-        pitch_error, roll_error = tilt_rad[0] - torso_tilt_rad, tilt_rad[1]
-        middle = np.mean([self._ends[limb][:2] for limb in stance], axis=0)
+        pitch_error, roll_error = tilt_rad[0] - torso_tilt_rad, torso_side_roll_rad(self.robot)
+        supporting = [limb for limb in LIMBS if limb in stance]  # a fixed order: sums must not vary with the hash seed
+        middle = np.mean([self._ends[limb][:2] for limb in supporting], axis=0)
         blend = dt_s / self.attitude_return_s
-        for limb in stance:
+        for limb in supporting:
             x, y = self._ends[limb][:2] - middle
             self._ends[limb][2] += blend * (roll_error * y - pitch_error * x)
 
