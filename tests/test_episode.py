@@ -79,3 +79,17 @@ def test_an_unknown_course_or_gait_is_named():
         run_episode(EpisodeConfig(course="nowhere", duration_s=0.1))
     with pytest.raises(ValueError, match="gait: expected one of \\['biped', 'quadruped'\\], got 'brachiation'"):
         EpisodeConfig(gait="brachiation", duration_s=0.1)
+
+
+def test_the_same_seed_gives_the_same_crawl_whatever_the_hash_seed():
+    # Sets of limbs must not set the order of a sum: a crawl once differed between processes.
+    import os
+    import subprocess
+    import sys
+
+    code = ("from robot.episode import EpisodeConfig, run_episode; "
+            "log = run_episode(EpisodeConfig(gait='quadruped', speed_mps=0.025, seed=1, duration_s=8.0)).log; "
+            "print(repr(log['cog_x_m'].iloc[-1]), repr(log['x1'].sum()))")
+    outputs = {subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                              env={**os.environ, "PYTHONHASHSEED": seed}).stdout for seed in ("1", "2", "3")}
+    assert len(outputs) == 1, outputs
