@@ -105,6 +105,7 @@ class LocomotionPolicy:
         self.forecast = forecast
         self.step_length_m = dict(step_length_m)
         self._steps = np.arange(self.params.horizon_steps + 1)
+        self._last_errors: dict[str, np.ndarray] = {}  # x1..x4 of each gait at its last decision point
 
     @property
     def gait(self) -> str:
@@ -115,14 +116,20 @@ class LocomotionPolicy:
 
         Ahead of the robot, gait a advances by its step length at its speed
         (v_n for the gait in use, v_b for the others) per step. The errors
-        x1..x4 cannot be predicted, so every step keeps the current ones. With
-        no scan yet, or where the scan does not reach, x5 and x6 are NaN: the
-        forecast reads that as the worst case.
+        x1..x4 cannot be predicted, so every step keeps the current ones. A
+        gait not in use has no errors of its own now: it takes those it last
+        had when in use (the current ones until it has been used). The errors
+        of one gait, measured against its own references, say little about
+        another: 0.08 m of crawl ZMP error read against the biped's x1_max
+        kept the biped's risk near 0.7 and the robot crawling on flat ground.
+        With no scan yet, or where the scan does not reach, x5 and x6 are NaN:
+        the forecast reads that as the worst case.
         """
         gaits = self.layer.gaits
         rows = np.full((len(gaits), len(self._steps), 6), np.nan)
-        rows[:, :, :4] = point.errors
+        self._last_errors[point.gait] = np.asarray(point.errors, dtype=float)
         for g, gait in enumerate(gaits):
+            rows[g, :, :4] = self._last_errors.get(gait, point.errors)
             speed = self.layer.speed_mps if gait == self.layer.gait else self.layer.basis_speed_mps[gait]
             positions = point.cog_x_m + self._steps * self.step_length_m[gait](speed)
             if point.scan is not None:

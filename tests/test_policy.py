@@ -88,3 +88,13 @@ def test_a_policy_refuses_a_point_from_another_gait_and_a_missing_period():
         policy().decide(point(None, gait="quadruped"))
     with pytest.raises(ValueError, match="step_length_m: no step length for gait"):
         LocomotionPolicy(FallingRiskForecast(paper_model()), {"biped": STEP_LENGTHS_M["biped"]})
+
+
+def test_a_gait_not_in_use_keeps_the_errors_it_last_had_in_use(step_scan):
+    layer_policy = policy()
+    walking = np.array([0.02, 0.01, 0.01, 0.05])
+    layer_policy.horizon_measurements(point(step_scan, errors=walking))
+    crawling = np.array([0.08, 0.03, 0.02, 0.3])
+    rows = layer_policy.horizon_measurements(point(step_scan, gait="quadruped", errors=crawling))
+    np.testing.assert_array_equal(rows[0, :, :4], np.broadcast_to(walking, (17, 4)))  # biped: its own last errors
+    np.testing.assert_array_equal(rows[1, :, :4], np.broadcast_to(crawling, (17, 4)))
