@@ -20,13 +20,14 @@ _CORNERS = {kind: np.array([[sx * box.size_m[0] / 2, sy * box.size_m[1] / 2, BOT
             for kind, box in (("sole", spec.SOLE), ("hand", spec.HAND))}
 
 
-def support_margin_m(robot: Robot) -> float:
+def support_margin_m(robot: Robot, loads=None) -> float:
     """Signed distance [m] from the COG's ground projection to the edge of the support polygon.
 
     Positive inside; the polygon is the convex hull of the loaded limb ends
-    (soles, and hands on all fours); NaN with none loaded.
+    (soles, and hands on all fours); NaN with none loaded. ``loads`` is
+    :func:`robot.sensors.limb_loads` of now, if already read.
     """
-    loads = limb_loads(robot)
+    loads = limb_loads(robot) if loads is None else loads
     corners = [body.getWorldTransform().multiply(c)[:2] for name, body in robot.limb_ends().items()
                if loads[name][1] >= CONTACT_FORCE_N for c in _CORNERS[name.split("_")[1]]]
     if not corners:

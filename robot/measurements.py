@@ -38,15 +38,16 @@ class SensorNoise:
     rate_rad_s: float = 0.01
 
 
-def support_shift_m(robot: Robot, planned_soles_m) -> np.ndarray:
+def support_shift_m(robot: Robot, planned_soles_m, loads=None) -> np.ndarray:
     """How far (x, y) [m] the loaded soles stand from where the gait planned them, on average.
 
     A robot measures its ZMP and COG relative to its feet, and its gait plans
     them relative to the planned feet; the two frames part as the robot
     slips or adjusts a step. Shifting the references by this puts them in
-    the frame of the feet as they are. Zero with no sole loaded.
+    the frame of the feet as they are. Zero with no sole loaded. ``loads``
+    is :func:`robot.sensors.limb_loads` of now, if already read.
     """
-    loads = limb_loads(robot)
+    loads = limb_loads(robot) if loads is None else loads
     shifts = [sole.getWorldTransform().multiply([0.0, 0.0, BOTTOM_Z_M["sole"]])[:2] - planned_soles_m[side][:2]
               for side, sole in robot.soles.items() if loads[f"{side}_sole"][1] >= CONTACT_FORCE_N]
     return np.mean(shifts, axis=0) if shifts else np.zeros(2)

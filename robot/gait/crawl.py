@@ -80,7 +80,7 @@ from robot.kinematics import (
     rotation_z,
     shoulder_position_m,
 )
-from robot.sensors import BOTTOM_Z_M, torso_side_roll_rad
+from robot.sensors import BOTTOM_Z_M, limb_vertical_forces_n, torso_side_roll_rad
 from robot.simulation import GRAVITY_MPS2
 
 LIMBS = ("left_rear", "left_front", "right_rear", "right_front")
@@ -169,18 +169,18 @@ class CrawlReference:
         return self.phase in (SHIFT_COG, STANDING)
 
 
+#: The limb end of each crawl limb.
+_LIMB_ENDS = {"left_rear": "left_sole", "right_rear": "right_sole", "left_front": "left_hand",
+              "right_front": "right_hand"}
+
+
 def limb_normal_forces_n(robot: Robot) -> dict[str, float]:
     """Per limb (see :data:`LIMBS`): the vertical ground reaction [N] its force sensor reads.
 
-    The weld joint transmits the wrench to the limb end; adding the end's own
-    weight gives the ground reaction, quasi-statically.
+    :func:`robot.sensors.limb_vertical_forces_n` under the crawl's limb names.
     """
-    ends = {f"{side}_rear": robot.soles[side] for side in SIDES} | {f"{side}_front": robot.hands[side] for side in SIDES}
-    forces = {}
-    for limb, body in ends.items():
-        force = body.getWorldTransform().rotation() @ body.getParentJoint().getWrenchToChildBodyNode()[3:]
-        forces[limb] = max(float(force[2]) + body.getMass() * GRAVITY_MPS2, 0.0)
-    return forces
+    forces = limb_vertical_forces_n(robot)
+    return {limb: forces[end] for limb, end in _LIMB_ENDS.items()}
 
 
 def _smooth(u: float) -> float:
