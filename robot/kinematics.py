@@ -254,14 +254,18 @@ def arm_forward_kinematics(arm: str, shoulder_position_m, torso_rotation, joint_
 
 
 def arm_inverse_kinematics(arm: str, shoulder_position_m, torso_rotation, hand_position_m,
-                           clamp: bool = False) -> np.ndarray:
-    """The five arm angles [rad] that put the hand of ``arm`` flat at ``hand_position_m`` (bottom centre).
+                           clamp: bool = False, shoulder_yaw_rad: float = 0.0) -> np.ndarray:
+    """The five arm angles [rad] that put the hand of ``arm`` at ``hand_position_m`` (bottom centre), as level
+    as the wrist pitch can make it.
 
-    The shoulder yaw stays 0, so the arm is a planar two-link chain turned by
-    the shoulder pitch and roll; the elbow bends backwards (as a human's on
-    all fours, elbow <= 0), and the wrist pitch levels the hand. With a
-    shoulder roll the hand keeps that roll (the arm has no wrist roll):
+    The shoulder yaw is given (0 by default), so the arm is a two-link chain
+    turned by the shoulder pitch and roll; the elbow bends backwards (as a
+    human's on all fours, elbow <= 0), and the wrist pitch levels the hand
+    about its own axis. The hand keeps the roll left about its forward axis
+    (the arm has no wrist roll): with yaw 0 that is the shoulder's roll,
     small while the hand is placed under its shoulder.
+    ``robot.gait.crawl.flat_hand_arm_angles_rad`` finds the yaw that levels
+    the hand fully.
 
     Parameters
     ----------
@@ -301,8 +305,13 @@ def arm_inverse_kinematics(arm: str, shoulder_position_m, torso_rotation, hand_p
     elbow = -math.acos(min(max((distance**2 - l1**2 - l2**2) / (2 * l1 * l2), -1.0), 1.0))
     a, b = -l2 * math.sin(elbow), -l1 - l2 * math.cos(elbow)  # the wrist in the upper arm's plane (x, z)
     scale = min(distance, l1 + l2) / distance  # a clamped target: aim at it with the straight arm
-    roll = math.asin(min(max(-scale * d[1] / b, -1.0), 1.0))
-    pitch = math.atan2(d[0], d[2]) - math.atan2(a, b * math.cos(roll))
-    upper = torso_rotation @ rotation_y(pitch) @ rotation_x(roll)
-    wrist_pitch = math.atan2(upper[2, 0], upper[2, 2]) - elbow  # the hand's total pitch that levels it best
-    return np.array([pitch, roll, 0.0, elbow, wrist_pitch])
+    # The wrist after the yaw, v = Rz(yaw) (a, 0, b), must go to d = Ry(pitch) Rx(roll) v (scaled when clamped):
+    # the roll sets d's y, v_y cos(roll) - v_z sin(roll) = d_y, and the pitch then turns (v_x, w) onto (d_x, d_z).
+    v_x, v_y = a * math.cos(shoulder_yaw_rad), a * math.sin(shoulder_yaw_rad)
+    radius, phase = math.hypot(v_y, b), math.atan2(b, v_y)
+    roll = -phase - math.acos(min(max(d[1] / (scale * radius), -1.0), 1.0))
+    roll = math.remainder(roll, 2 * math.pi)
+    pitch = math.atan2(d[0], d[2]) - math.atan2(v_x, v_y * math.sin(roll) + b * math.cos(roll))
+    forearm = torso_rotation @ rotation_y(pitch) @ rotation_x(roll) @ rotation_z(shoulder_yaw_rad) @ rotation_y(elbow)
+    wrist_pitch = math.atan2(forearm[2, 0], forearm[2, 2])  # the wrist pitch that levels the hand best
+    return np.array([pitch, roll, shoulder_yaw_rad, elbow, wrist_pitch])

@@ -141,6 +141,16 @@ def torso_side_roll_rad(robot: Robot) -> float:
     return float(np.arcsin(np.clip(robot.torso.getWorldTransform().rotation()[2, 1], -1.0, 1.0)))
 
 
+def torso_heading_rad(robot: Robot) -> float:
+    """The direction the torso faces about the vertical [rad], from the world's x: the IMU's yaw.
+
+    Read off the torso's left axis, which a pitch of the trunk leaves
+    horizontal, so it holds for a trunk pitched far forward.
+    """
+    left = robot.torso.getWorldTransform().rotation()[:, 1]
+    return float(np.arctan2(-left[0], left[1]))
+
+
 def torso_rate_rad_s(robot: Robot) -> float:
     """Norm of the torso's roll and pitch rate (the horizontal part of its angular velocity) [rad/s]."""
     omega = robot.torso.getAngularVelocity()  # world frame

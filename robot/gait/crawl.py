@@ -40,8 +40,41 @@ modes until the trunk holds the planned attitude; twist, tilts and lift
 are independent modes of the four heights, so the loops do not fight. The
 pelvis is placed for the COG of the body model in the commanded pose (the
 limbs stay put while the pelvis sways, so the COG moves only about 0.7 as
-far), and the hands are placed level (:func:`flat_hand_arm_angles_rad`),
-not on an edge.
+far); for the hands see below.
+
+Heading
+-------
+Limbs slip a little at every landing, and over a few metres the body would
+turn by some hundredths of a radian. At every COG shift the plan is turned, as a whole,
+about the limbs' centroid onto the IMU's heading (low-passed): that moves
+no joint, but from then on the plan faces where the robot really does. In
+the same shift the trunk turns over its planted limbs towards
+``course_heading_rad``, by at most ``max_turn_rad``, and the following limb
+moves step along the trunk's new heading. No odometry is used, so a
+sideways slip of the limbs is not undone.
+
+Hands
+-----
+A hand is placed level (:func:`flat_hand_arm_angles_rad`): the shoulder
+yaw turns the wrist's axis horizontal. In the forward-pitched trunk the
+upper arm hangs nearly along that yaw axis, where the level-hand yaw
+swings by most of a radian for a few centimetres of sway, and that yaw
+spins the hand on the ground about the vertical: at every COG shift the
+hands slid 4-7 cm and the whole body turned by 0.1-0.15 rad. So each
+shoulder holds the yaw that levels its hand in the stance's nominal pose;
+the other arm angles put the hand exactly where planned, tilted a little
+through the sway, and the hand no longer spins.
+
+Stance changes
+--------------
+:meth:`CrawlWalker.change_stance` (and ``start_stance``) move the crawl
+between stances, such as from the default stance the transitions use to
+:data:`SPLAYED_STANCE`, which crosses the paper's steps: each sole in its
+next move goes to its place in the new stance, toes turning out as it
+rises (so the knee is out before it is carried under the trunk) or in as
+it is carried (turned in while lowering, the shank swept the ground), and
+the trunk's height and pitches follow the soles. Such a cycle runs at most
+at ``stance_change_pace_mps``, and a sole may step back to its new place.
 
 Stopping
 --------
@@ -70,17 +103,19 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from robot.body import ARM_JOINTS, LEG_JOINTS, SIDES, Robot, build_robot
 from robot.body_spec import FOREARM_LENGTH_M, UPPER_ARM_LENGTH_M
 from robot.kinematics import (
     WRIST_ABOVE_HAND_M,
+    arm_inverse_kinematics,
     leg_inverse_kinematics,
     rotation_y,
     rotation_z,
     shoulder_position_m,
 )
-from robot.sensors import BOTTOM_Z_M, limb_vertical_forces_n, torso_side_roll_rad
+from robot.sensors import BOTTOM_Z_M, limb_vertical_forces_n, torso_heading_rad, torso_side_roll_rad
 from robot.simulation import GRAVITY_MPS2
 
 LIMBS = ("left_rear", "left_front", "right_rear", "right_front")
@@ -189,6 +224,11 @@ def _smooth(u: float) -> float:
     return u * u * u * (10 - 15 * u + 6 * u * u)
 
 
+def _carried(u: float) -> float:
+    """How far (0 to 1) a limb move at fraction ``u`` of its time has carried the limb to its target."""
+    return _smooth((u - _UNLOAD - _LIFT) / _CARRY)
+
+
 def _smooth_acceleration(u: float) -> float:
     """Second derivative of :func:`_smooth` with respect to u."""
     u = min(max(u, 0.0), 1.0)
@@ -237,46 +277,70 @@ def flat_hand_arm_angles_rad(shoulder_m, torso_rotation, hand_m) -> np.ndarray:
 
 def whole_body_targets(robot: Robot, pelvis_m, pelvis_pitch_rad: float, lumbar_pitch_rad: float,
                        limb_ends_m: dict[str, np.ndarray], arm_pose_rad: dict[str, np.ndarray] | None = None,
-                       sole_yaw_rad: float = 0.0) -> np.ndarray:
+                       sole_yaw_rad: float | dict[str, float] = 0.0, heading_rad: float = 0.0,
+                       shoulder_yaw_rad: dict[str, float] | None = None) -> np.ndarray:
     """Servo targets [rad] (actuated DOF order) for a trunk pose and the limb ends placed flat.
 
     ``limb_ends_m`` maps limb names (:data:`LIMBS`) to bottom-centre
     positions; the legs are always placed, the arms (hands level, see
-    :func:`flat_hand_arm_angles_rad`) unless
-    ``arm_pose_rad`` gives their five angles per side instead. The soles
-    lie flat, toes turned ``sole_yaw_rad`` outward.
+    :func:`flat_hand_arm_angles_rad`, or as level as a given
+    ``shoulder_yaw_rad`` per side lets them be) unless ``arm_pose_rad``
+    gives their five angles per side instead. The soles lie flat, toes
+    turned ``sole_yaw_rad`` outward (one angle for both, or one per side).
+    The trunk faces ``heading_rad`` (about the vertical, from the world's x).
     """
     actuated = sorted(robot.dof.values())
     column = {name: actuated.index(index) for name, index in robot.dof.items()}
     targets = np.zeros(len(actuated))
-    pelvis_rotation = rotation_y(pelvis_pitch_rad)
-    torso_rotation = rotation_y(pelvis_pitch_rad + lumbar_pitch_rad)
+    pelvis_rotation, torso_rotation = trunk_rotations(pelvis_pitch_rad, lumbar_pitch_rad, heading_rad)
     targets[column["lumbar_pitch"]] = lumbar_pitch_rad
     for side in SIDES:
-        sole_rotation = rotation_z(sole_yaw_rad if side == "left" else -sole_yaw_rad)
+        yaw = sole_yaw_rad[side] if isinstance(sole_yaw_rad, dict) else sole_yaw_rad
+        sole_rotation = rotation_z(heading_rad + (yaw if side == "left" else -yaw))
         legs = leg_inverse_kinematics(side, pelvis_m, pelvis_rotation, limb_ends_m[f"{side}_rear"], sole_rotation,
                                       clamp=True)
         targets[[column[f"{side}_{j}"] for j in LEG_JOINTS]] = legs
+        hand = limb_ends_m[f"{side}_front"]
         if arm_pose_rad is not None:
             arms = arm_pose_rad[side]
+        elif shoulder_yaw_rad is not None:
+            shoulder = shoulder_position_m(side, pelvis_m, pelvis_rotation, torso_rotation)
+            arms = arm_inverse_kinematics(side, shoulder, torso_rotation, hand, clamp=True,
+                                          shoulder_yaw_rad=shoulder_yaw_rad[side])
         else:
             shoulder = shoulder_position_m(side, pelvis_m, pelvis_rotation, torso_rotation)
-            arms = flat_hand_arm_angles_rad(shoulder, torso_rotation, limb_ends_m[f"{side}_front"])
+            arms = flat_hand_arm_angles_rad(shoulder, torso_rotation, hand)
         targets[[column[f"{side}_{j}"] for j in ARM_JOINTS]] = arms
     return targets
 
 
-def stance_positions(robot: Robot, stance: CrawlStance, origin_m=(0.0, 0.0, 0.0)) -> np.ndarray:
-    """Generalised positions (pelvis free joint included) of ``stance`` with the soles' middle at ``origin_m``."""
+def trunk_rotations(pelvis_pitch_rad: float, lumbar_pitch_rad: float, heading_rad: float = 0.0):
+    """(pelvis, torso) rotation matrices of a trunk facing ``heading_rad`` and pitched forward as given."""
+    heading = rotation_z(heading_rad)
+    return heading @ rotation_y(pelvis_pitch_rad), heading @ rotation_y(pelvis_pitch_rad + lumbar_pitch_rad)
+
+
+def stance_positions(robot: Robot, stance: CrawlStance, origin_m=(0.0, 0.0, 0.0), heading_rad: float = 0.0
+                     ) -> np.ndarray:
+    """Generalised positions (pelvis free joint included) of ``stance`` with the soles' middle at ``origin_m``,
+    facing ``heading_rad``."""
     origin = np.asarray(origin_m, dtype=float)
-    pelvis = origin + [stance.pelvis_m[0], 0.0, stance.pelvis_m[1]]
-    ends = {limb: origin + end for limb, end in stance.limb_ends_m().items()}
+    heading = rotation_z(heading_rad)
+    pelvis = origin + heading @ [stance.pelvis_m[0], 0.0, stance.pelvis_m[1]]
+    ends = {limb: origin + heading @ end for limb, end in stance.limb_ends_m().items()}
+    targets = whole_body_targets(robot, pelvis, stance.pelvis_pitch_rad, stance.lumbar_pitch_rad, ends,
+                                 sole_yaw_rad=stance.sole_yaw_rad, heading_rad=heading_rad)
+    return _generalised_positions(robot, targets, pelvis, stance.pelvis_pitch_rad, heading_rad)
+
+
+def _generalised_positions(robot: Robot, targets: np.ndarray, pelvis_m, pitch_rad: float, heading_rad: float
+                           ) -> np.ndarray:
+    """Generalised positions of the body posed in servo ``targets``, its pelvis at ``pelvis_m`` facing
+    ``heading_rad`` and pitched ``pitch_rad`` (the free joint takes a rotation vector, then the position)."""
     q = np.zeros(robot.skeleton.getNumDofs())
-    q[sorted(robot.dof.values())] = whole_body_targets(robot, pelvis, stance.pelvis_pitch_rad,
-                                                       stance.lumbar_pitch_rad, ends,
-                                                       sole_yaw_rad=stance.sole_yaw_rad)
-    q[1] = stance.pelvis_pitch_rad  # the free joint's rotation vector: a pitch about y
-    q[3:6] = pelvis
+    q[sorted(robot.dof.values())] = targets
+    q[:3] = Rotation.from_matrix(rotation_z(heading_rad) @ rotation_y(pitch_rad)).as_rotvec()
+    q[3:6] = pelvis_m
     return q
 
 
@@ -328,9 +392,14 @@ class CrawlWalker:
         Where the COG goes along x at a shift, ahead of the centroid of the
         limbs as they will stand at mid-cycle.
     stance : CrawlStance
+        The stance the crawl moves in.
+    start_stance : CrawlStance, optional
+        The stance the robot stands in at the start, if not ``stance``: the
+        soles then go to their places in ``stance`` in their first moves
+        (see :meth:`change_stance`).
     origin_m : array_like
         The world point (x, y, ground z) where the walker takes the middle of
-        the two soles of ``stance`` to be at its start: the plan's limb ends
+        the two soles of ``start_stance`` to be at its start: the plan's limb ends
         and pelvis are laid out from it. Use :meth:`from_robot` to take it
         from where the robot stands.
     force_gain_m_per_n_s : float
@@ -350,6 +419,21 @@ class CrawlWalker:
     attitude_return_s : float
         Time constant with which the limb heights tilt the trunk back to the
         planned pitch and roll, from the measured ones (inf turns it off).
+    heading_rad : float
+        The direction the plan faces at the start (about the vertical, from
+        the world's x); ``start_stance`` is laid out along it from ``origin_m``.
+    course_heading_rad : float
+        The direction to crawl in: at every COG shift the trunk turns
+        towards it over its limbs, by at most ``max_turn_rad``, and the limbs
+        step along the trunk's heading (see "Heading" above).
+    heading_filter_s : float
+        Time constant of the low-pass on the IMU's heading.
+    stance_change_move_s, stance_change_pace_mps : float
+        The shortest time a sole's move to its place in another stance
+        takes (its toes turn 1.3 rad in a fifth to a third of the move, and
+        the hip's servos turn at most 6 rad/s), and the fastest pace of the
+        phases until both soles stand in the new stance: faster, a thigh
+        met the torso in 1 of 6 trials.
     """
 
     #: The default stride [m]; a decision point comes every half stride.
@@ -359,15 +443,19 @@ class CrawlWalker:
 
     def __init__(self, robot: Robot, speed_mps: float = 0.025, stride_m: float = STRIDE_M, clearance_m: float = 0.07,
                  sway_m: float = 0.06, cog_ahead_m: float = -0.03, stance: CrawlStance = CrawlStance(),
-                 origin_m=(0.0, 0.0, 0.0), force_gain_m_per_n_s: float = 5e-7, force_filter_s: float = 0.02,
-                 touch_force_n: float = 15.0, search_speed_mps: float = 0.05, search_depth_m: float = 0.08,
-                 body_filter_s: float = 0.5, attitude_return_s: float = 5.0):
+                 start_stance: CrawlStance | None = None, origin_m=(0.0, 0.0, 0.0),
+                 force_gain_m_per_n_s: float = 5e-7, force_filter_s: float = 0.02, touch_force_n: float = 15.0,
+                 search_speed_mps: float = 0.05, search_depth_m: float = 0.08, body_filter_s: float = 0.5,
+                 attitude_return_s: float = 5.0, heading_rad: float = 0.0, course_heading_rad: float = 0.0,
+                 max_turn_rad: float = 0.05, heading_filter_s: float = 1.0, stance_change_move_s: float = 1.5,
+                 stance_change_pace_mps: float = 0.025):
         self.robot = robot
         self.stride_m = stride_m
         self.clearance_m = clearance_m
         self.sway_m = sway_m
         self.cog_ahead_m = cog_ahead_m
         self.stance = stance
+        self.start_stance = start = stance if start_stance is None else start_stance
         self.origin_m = np.asarray(origin_m, dtype=float)
         self.force_gain_m_per_n_s = force_gain_m_per_n_s
         self.force_filter_s = force_filter_s
@@ -376,14 +464,24 @@ class CrawlWalker:
         self.search_depth_m = search_depth_m
         self.body_filter_s = body_filter_s
         self.attitude_return_s = attitude_return_s
+        self.course_heading_rad, self.max_turn_rad = course_heading_rad, max_turn_rad
+        self.heading_filter_s = heading_filter_s
+        self.stance_change_move_s, self.stance_change_pace_mps = stance_change_move_s, stance_change_pace_mps
+        self._trunks: dict[CrawlStance, np.ndarray] = {}  # stance -> its trunk (see _stance_trunk)
+        self._heading_rad = heading_rad  # of the plan's trunk
+        self._measured_heading_rad = heading_rad  # low-passed IMU heading
+        self._turn_rad: tuple[float, float] | None = None  # the plan's heading from, to over the shift under way
         self._pace_mps = speed_mps if speed_mps > 0 else self.max_speed_mps / 2  # of the phase timing
         self._weight_n = robot.skeleton.getMass() * GRAVITY_MPS2
-        self._cog_offset_m = stance_cog_offset_m(stance)  # COG minus pelvis, of the model in the target pose
+        heading = rotation_z(heading_rad)
+        self._cog_offset_m = heading @ stance_cog_offset_m(start)  # COG minus pelvis, of the model in the target pose
         self._model = build_robot()  # the body model, posed in the joint targets (as a robot's encoders report)
-        self._ends = {limb: self.origin_m + end for limb, end in stance.limb_ends_m().items()}
-        self._pelvis_m = self.origin_m + [stance.pelvis_m[0], 0.0, stance.pelvis_m[1]]
+        self._ends = {limb: self.origin_m + heading @ end for limb, end in start.limb_ends_m().items()}
+        self._sole_stance = dict.fromkeys(SIDES, start)  # side -> the stance whose place that sole stands in
+        self._sole_yaw_rad = dict.fromkeys(SIDES, start.sole_yaw_rad)
+        self._pelvis_m = self.origin_m + heading @ [start.pelvis_m[0], 0.0, start.pelvis_m[1]]
         self._ground_z_m = self.origin_m[2]  # of the body: the limb-height plane under the pelvis
-        self._ground_slope = 0.0  # of that plane along x
+        self._ground_slope = 0.0  # of that plane along the heading
         self._loads_n = dict.fromkeys(LIMBS, 0.0)
         self._phase = len(CYCLE) - 1  # index into CYCLE: the crawl starts with a COG shift
         self._step_index = 0
@@ -398,13 +496,17 @@ class CrawlWalker:
 
     @classmethod
     def from_robot(cls, robot: Robot, **kwargs) -> CrawlWalker:
-        """A walker whose ``origin_m`` is the middle of the robot's two soles now, at their bottom's height.
+        """A walker whose ``origin_m`` is the middle of the robot's two soles now, at their bottom's height,
+        and whose ``heading_rad`` is the soles' (the mean of their forward axes).
 
         For taking over from a transition that ends in the crawl stance:
         the plan then starts where the robot stands, without a jump.
         """
-        bottoms = [sole.getWorldTransform().multiply([0.0, 0.0, BOTTOM_Z_M["sole"]]) for sole in robot.soles.values()]
-        return cls(robot, origin_m=np.mean(bottoms, axis=0), **kwargs)
+        transforms = [sole.getWorldTransform() for sole in robot.soles.values()]
+        bottoms = [t.multiply([0.0, 0.0, BOTTOM_Z_M["sole"]]) for t in transforms]
+        forward = sum(t.rotation()[:, 0] for t in transforms)
+        return cls(robot, origin_m=np.mean(bottoms, axis=0), heading_rad=float(np.arctan2(forward[1], forward[0])),
+                   **kwargs)
 
     # --- interface -----------------------------------------------------------------------------
     @staticmethod
@@ -419,7 +521,7 @@ class CrawlWalker:
     @property
     def step_period_s(self) -> float:
         """Time [s] between two decision points at the current pace (half a cycle)."""
-        return self.stride_m / (2 * self._pace_mps)
+        return self.stride_m / (2 * self._pace())
 
     def set_speed(self, speed_mps: float) -> None:
         """The average speed [m/s] from the next phase on; 0 finishes the cycle into :data:`STANDING`.
@@ -436,9 +538,21 @@ class CrawlWalker:
         if self._shift is not None and self._previous is not None and stopping != self._closing:
             self._start_shift(self._previous[0])
 
+    def change_stance(self, stance: CrawlStance) -> None:
+        """Crawl in ``stance`` from the next limb moves on.
+
+        Each sole, in its next move, goes to its place in ``stance`` (its
+        side offset and toe angle; its distance behind the hands, which keep
+        their gait) and the trunk's height and pitches follow the soles, half
+        per sole. A stop (:meth:`set_speed` 0) given after this stands in
+        ``stance``.
+        """
+        self.stance = stance
+
     def initial_positions(self, ground_z_m: float = 0.0) -> np.ndarray:
         """Generalised positions of the start stance (pelvis free joint included), ground at ``ground_z_m``."""
-        return stance_positions(self.robot, self.stance, self.origin_m + [0.0, 0.0, ground_z_m - self.origin_m[2]])
+        return stance_positions(self.robot, self.start_stance,
+                                self.origin_m + [0.0, 0.0, ground_z_m - self.origin_m[2]], self._heading_rad)
 
     def limb_loads_n(self) -> dict[str, float]:
         """The filtered normal force [N] on each limb (:data:`LIMBS`), as the load control sees it."""
@@ -453,6 +567,7 @@ class CrawlWalker:
         """
         dt_s = time_s - self._previous[0] if self._previous is not None else 0.0
         self._read_loads(dt_s)
+        self._measure_heading(dt_s)
         self._advance(time_s)
         u = (time_s - self._phase_start_s) / self._phase_duration_s
         phase = STANDING if self._standing else CYCLE[self._phase]
@@ -463,9 +578,10 @@ class CrawlWalker:
         unload = self._move["limb"] if self._move is not None and u < _UNLOAD else None
         stance = frozenset(LIMBS) if swing is None or u < _UNLOAD or self._move["landed"] else frozenset(
             set(LIMBS) - {swing})
-        pitch = self.stance.pelvis_pitch_rad - math.atan(self._ground_slope)
-        torso_tilt = pitch + self.stance.lumbar_pitch_rad
-        height_m = self.stance.pelvis_m[1] + self._cog_offset_m[2]
+        pelvis_height_m, pelvis_pitch, lumbar_pitch, *shoulder_yaws = self._trunk(u)
+        pitch = pelvis_pitch - math.atan(self._ground_slope)
+        torso_tilt = pitch + lumbar_pitch
+        height_m = pelvis_height_m + self._cog_offset_m[2]
         zmp_xy = cog_xy - cog_acceleration * height_m / GRAVITY_MPS2
         if dt_s > 0:
             if len(stance) == 4:
@@ -473,9 +589,10 @@ class CrawlWalker:
             self._control_attitude(dt_s, tilt_rad, torso_tilt, stance)
         self._follow_ground(dt_s)
         pelvis = np.array([*(cog_xy - self._cog_offset_m[:2]),
-                           self._ground_z_m + self.stance.pelvis_m[1]])
-        targets = whole_body_targets(self.robot, pelvis, pitch, self.stance.lumbar_pitch_rad, self._ends,
-                                     sole_yaw_rad=self.stance.sole_yaw_rad)
+                           self._ground_z_m + pelvis_height_m])
+        targets = whole_body_targets(self.robot, pelvis, pitch, lumbar_pitch, self._ends,
+                                     sole_yaw_rad=self._sole_yaw_rad, heading_rad=self._heading_rad,
+                                     shoulder_yaw_rad=dict(zip(SIDES, shoulder_yaws)))
         self._update_cog_model(pelvis, pitch, targets)
         rates = np.zeros_like(targets)
         if dt_s > 0:
@@ -513,28 +630,57 @@ class CrawlWalker:
         self._step_index += 1
         limb = CYCLE[self._phase].removeprefix("move_")
         start = self._ends[limb].copy()
-        self._move = {"limb": limb, "start": start, "target_x": self._move_target_x(limb), "landed": False}
+        self._move = {"limb": limb, "start": start, "target": self._move_target(limb), "stance": self.stance,
+                      "landed": False}
         self._phase_start_s = time_s
-        self._phase_duration_s = _MOVE_SHARE * self.stride_m / self._pace_mps
+        self._phase_duration_s = _MOVE_SHARE * self.stride_m / self._pace()
+        side, kind = limb.split("_")
+        if kind == "rear" and self._move["stance"] != self._sole_stance[side]:
+            self._phase_duration_s = max(self._phase_duration_s, self.stance_change_move_s)
 
     def _start_shift(self, time_s: float) -> None:
         """Plan the COG shift that starts at ``time_s`` (``self._phase`` is a shift): see :meth:`_shift_target`."""
         self._closing = self.speed_mps == 0
         self._to_stand = self._closing and self._in_nominal_stance()
+        self._reanchor()
+        turn = min(max(self.course_heading_rad - self._heading_rad, -self.max_turn_rad), self.max_turn_rad)
+        self._turn_rad = (self._heading_rad, self._heading_rad + turn)
         self._shift = (self._cog_now(), self._shift_target())
         self._phase_start_s = time_s
-        self._phase_duration_s = _SHIFT_SHARE * self.stride_m / self._pace_mps
+        self._phase_duration_s = _SHIFT_SHARE * self.stride_m / self._pace()
+
+    def _pace(self) -> float:
+        """The speed [m/s] that times the phases: the commanded pace, at most ``stance_change_pace_mps`` until
+        both soles stand in :attr:`stance`."""
+        if all(stance == self.stance for stance in self._sole_stance.values()):
+            return self._pace_mps
+        return min(self._pace_mps, self.stance_change_pace_mps)
 
     def _in_nominal_stance(self) -> bool:
-        """True when each limb stands beside its partner on the other side (within a millimetre)."""
-        return all(abs(self._ends[f"left_{kind}"][0] - self._ends[f"right_{kind}"][0]) < 1e-3
-                   for kind in ("rear", "front"))
+        """True when the soles stand in :attr:`stance` and each limb beside its partner (within a millimetre)."""
+        ends = self._in_heading_frame()
+        return all(stance == self.stance for stance in self._sole_stance.values()) and all(
+            abs(ends[f"left_{kind}"][0] - ends[f"right_{kind}"][0]) < 1e-3 for kind in ("rear", "front"))
 
-    def _move_target_x(self, limb: str) -> float:
-        """Where ``limb`` is carried: half a stride ahead of its partner, or beside it when closing to stand."""
+    def _move_target(self, limb: str) -> np.ndarray:
+        """Where ``limb`` is carried (x, y): half a stride ahead of its partner, or beside it when closing to stand.
+
+        A sole goes to its place in :attr:`stance`: its side offset from the
+        hands' middle, and as far behind the hands as that stance has it.
+        Ahead and beside are along the trunk's heading.
+        """
+        ends = self._in_heading_frame()
         side, kind = limb.split("_")
-        partner = self._ends[f"{'right' if side == 'left' else 'left'}_{kind}"][0]
-        return max(partner + (0.0 if self._closing else self.stride_m / 2), self._ends[limb][0])
+        other = "right" if side == "left" else "left"
+        x = ends[f"{other}_{kind}"][0] + (0.0 if self._closing else self.stride_m / 2)
+        y = ends[limb][1]
+        if kind != "rear" or self._sole_stance[side] == self.stance:
+            x = max(x, ends[limb][0])  # no step back, but to a place in another stance
+        if kind == "rear":
+            x += self._sole_stance[other].hand_x_m - self.stance.hand_x_m
+            middle_y = (ends["left_front"][1] + ends["right_front"][1]) / 2
+            y = middle_y + (self.stance.sole_y_m if side == "left" else -self.stance.sole_y_m)
+        return _rotate_xy(np.array([x, y]), self._heading_rad)
 
     def _shift_target(self) -> np.ndarray:
         """Where the COG (x, y) goes in the shift planned now.
@@ -550,8 +696,9 @@ class CrawlWalker:
         side = CYCLE[(self._phase + 1) % len(CYCLE)].removeprefix("move_").split("_")[0]
         for limb in ends:
             if limb.startswith(side):
-                ends[limb][0] += (self._move_target_x(limb) - ends[limb][0]) / 2
-        return np.mean(list(ends.values()), axis=0) + [self.cog_ahead_m, -self.sway_m if side == "left" else self.sway_m]
+                ends[limb] += (self._move_target(limb) - ends[limb]) / 2
+        offset = np.array([self.cog_ahead_m, -self.sway_m if side == "left" else self.sway_m])
+        return np.mean(list(ends.values()), axis=0) + _rotate_xy(offset, self._heading_rad)
 
     def _cog_now(self) -> np.ndarray:
         """The planned COG (x, y) where the body stands between shifts."""
@@ -562,23 +709,57 @@ class CrawlWalker:
         if self._shift is None:
             return self._cog_now(), np.zeros(2)
         start, end = self._shift
+        self._heading_rad = self._turn_rad[0] + _smooth(u) * (self._turn_rad[1] - self._turn_rad[0])
         cog = start + _smooth(u) * (end - start)
         self._pelvis_m[:2] = cog - self._cog_offset_m[:2]
         acceleration = _smooth_acceleration(u) * (end - start) / self._phase_duration_s**2
         return cog, acceleration
 
     def _swing_position(self, time_s: float, u: float) -> np.ndarray:
-        """The moving limb's end: unload, lift, carry forward, lower, then feel for the ground."""
+        """The moving limb's end: unload, lift, carry forward (a sole turning its toes), lower, then feel for the ground."""
         move = self._move
         start = move["start"]
         rise = _smooth((u - _UNLOAD) / _LIFT) - _smooth((u - _UNLOAD - _LIFT - _CARRY) / (1 - _UNLOAD - _LIFT - _CARRY))
         overtime_s = max(time_s - self._phase_start_s - self._phase_duration_s, 0.0)
         z = start[2] + self.clearance_m * rise - self.search_speed_mps * overtime_s
-        x = start[0] + _smooth((u - _UNLOAD - _LIFT) / _CARRY) * (move["target_x"] - start[0])
+        carried = _carried(u)
+        xy = start[:2] + carried * (move["target"] - start[:2])
+        side, kind = move["limb"].split("_")
+        if kind == "rear":  # toes turn out as the sole rises (the knee is out before it is carried), in as it is carried
+            yaw_from, yaw_to = self._sole_stance[side].sole_yaw_rad, move["stance"].sole_yaw_rad
+            turned = _smooth((u - _UNLOAD) / _LIFT) if abs(yaw_to) > abs(yaw_from) else carried
+            self._sole_yaw_rad[side] = yaw_from + turned * (yaw_to - yaw_from)
         lowering = u > _UNLOAD + _LIFT + _CARRY
         if lowering and (self._raw_loads_n[move["limb"]] >= self.touch_force_n or z <= start[2] - self.search_depth_m):
             move["landed"] = True
-        return np.array([x, start[1], z])
+            if kind == "rear":
+                self._sole_stance[side] = move["stance"]
+        return np.array([*xy, z])
+
+    def _trunk(self, u: float) -> np.ndarray:
+        """The mean of the soles' stances' trunks (see :meth:`_stance_trunk`).
+
+        A sole carried to its place in another stance takes its share there
+        as it is carried (fraction ``u`` of its move).
+        """
+        shares = []
+        for side in SIDES:
+            share = self._stance_trunk(self._sole_stance[side])
+            move = self._move
+            if move is not None and move["limb"] == f"{side}_rear" and move["stance"] != self._sole_stance[side]:
+                share = share + _carried(u) * (self._stance_trunk(move["stance"]) - share)
+            shares.append(share)
+        return np.mean(shares, axis=0)
+
+    def _stance_trunk(self, stance: CrawlStance) -> np.ndarray:
+        """(pelvis height [m], pelvis pitch [rad], lumbar pitch [rad], left and right shoulder yaw [rad]) of
+        ``stance``: the shoulder yaws that level the hands in its nominal pose (see "Hands" above)."""
+        if stance not in self._trunks:
+            q = stance_positions(self._model, stance)
+            yaws = [q[self._model.dof[f"{side}_shoulder_yaw"]] for side in SIDES]
+            self._trunks[stance] = np.array([stance.pelvis_m[1], stance.pelvis_pitch_rad, stance.lumbar_pitch_rad,
+                                             *yaws])
+        return self._trunks[stance]
 
     # --- sensing and control -------------------------------------------------------------------
     def _update_cog_model(self, pelvis_m: np.ndarray, pitch_rad: float, targets: np.ndarray) -> None:
@@ -588,10 +769,8 @@ class CrawlWalker:
         moves less than the pelvis (about 0.7 of a sideways sway): a fixed
         offset would leave the real COG centimetres short of the plan.
         """
-        q = np.zeros(self._model.skeleton.getNumDofs())
-        q[sorted(self._model.dof.values())] = targets
-        q[1], q[3:6] = pitch_rad, pelvis_m
-        self._model.skeleton.setPositions(q)
+        self._model.skeleton.setPositions(_generalised_positions(self._model, targets, pelvis_m, pitch_rad,
+                                                                 self._heading_rad))
         self._cog_offset_m = self._model.skeleton.getCOM() - pelvis_m
 
     def _read_loads(self, dt_s: float) -> None:
@@ -634,16 +813,52 @@ class CrawlWalker:
         middle = np.mean([self._ends[limb][:2] for limb in supporting], axis=0)
         blend = dt_s / self.attitude_return_s
         for limb in supporting:
-            x, y = self._ends[limb][:2] - middle
+            x, y = _rotate_xy(self._ends[limb][:2] - middle, -self._heading_rad)
             self._ends[limb][2] += blend * (roll_error * y - pitch_error * x)
 
     def _follow_ground(self, dt_s: float) -> None:
         """Low-pass the body's ground height and slope toward the plane through the four limb heights."""
         heights = {limb: (self._move["start"][2] if self._move and limb == self._move["limb"] and
                           not self._move["landed"] else end[2]) for limb, end in self._ends.items()}
-        a = np.array([[1.0, *self._ends[limb][:2]] for limb in LIMBS])
+        ends = self._in_heading_frame()
+        a = np.array([[1.0, *ends[limb]] for limb in LIMBS])
         level, slope, _ = np.linalg.lstsq(a, np.array([heights[limb] for limb in LIMBS]), rcond=None)[0]
-        pelvis_x = self._pelvis_m[0]
+        pelvis_x = _rotate_xy(self._pelvis_m[:2], -self._heading_rad)[0]
         blend = min(dt_s / self.body_filter_s, 1.0) if dt_s > 0 else 0.0
         self._ground_z_m += blend * (level + slope * pelvis_x - self._ground_z_m)
         self._ground_slope += blend * (slope - self._ground_slope)
+
+    # --- heading ---------------------------------------------------------------------------------
+    def _measure_heading(self, dt_s: float) -> None:
+        """Low-pass the IMU's heading (unwrapped onto the plan's)."""
+        measured = torso_heading_rad(self.robot)
+        measured += 2 * math.pi * round((self._measured_heading_rad - measured) / (2 * math.pi))
+        blend = min(dt_s / self.heading_filter_s, 1.0) if dt_s > 0 else 1.0
+        self._measured_heading_rad += blend * (measured - self._measured_heading_rad)
+
+    def _reanchor(self) -> None:
+        """Turn the whole plan about the limbs' centroid onto the measured heading.
+
+        Limbs that slip turn the real body away from the plan; a rigid turn
+        of all of the plan changes no joint angle, so it moves nothing, but
+        the plan's heading is then the real one again, and the limbs step
+        along it (see "Heading" above).
+        """
+        turn = self._measured_heading_rad - self._heading_rad
+        rotation = rotation_z(turn)
+        pivot = np.mean([end for end in self._ends.values()], axis=0)
+        for limb, end in self._ends.items():
+            self._ends[limb] = pivot + rotation @ (end - pivot)
+        self._pelvis_m = pivot + rotation @ (self._pelvis_m - pivot)
+        self._cog_offset_m = rotation @ self._cog_offset_m
+        self._heading_rad += turn
+
+    def _in_heading_frame(self) -> dict[str, np.ndarray]:
+        """The limb ends (x, y) turned into the frame of the plan's heading."""
+        return {limb: _rotate_xy(end[:2], -self._heading_rad) for limb, end in self._ends.items()}
+
+
+def _rotate_xy(xy: np.ndarray, angle_rad: float) -> np.ndarray:
+    """``xy`` turned by ``angle_rad`` about the vertical."""
+    c, s = math.cos(angle_rad), math.sin(angle_rad)
+    return np.array([c * xy[0] - s * xy[1], s * xy[0] + c * xy[1]])

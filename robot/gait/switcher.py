@@ -9,6 +9,11 @@ transition from the pose the robot is actually in, and starts the new
 gait's walker from the pose the transition ends in. Every controller runs on
 its own clock, which starts when it takes over.
 
+The transitions lead into and out of the default :class:`~robot.gait.crawl.CrawlStance`;
+the crawl moves in ``crawl_stance`` (by default the splayed stance, which
+crosses the paper's 50 mm steps): its first moves take the soles there, and
+before it stops for a transition they go back.
+
 Modes: ``"walking"``, ``"stopping"`` (the walker finishes its last step),
 ``"transition"``. Only a walking robot has decision points.
 """
@@ -17,11 +22,13 @@ from __future__ import annotations
 
 from robot.body import Robot
 from robot.gait.biped import BipedWalker
-from robot.gait.crawl import CrawlWalker
+from robot.gait.crawl import SPLAYED_STANCE, CrawlStance, CrawlWalker
 from robot.gait.transition import Transition
 
 WALKERS = {"biped": BipedWalker, "quadruped": CrawlWalker}
 WALKING, STOPPING, TRANSITION = "walking", "stopping", "transition"
+#: The crawl stance a transition ends in or starts from.
+TRANSITION_STANCE = CrawlStance()
 
 
 class GaitSwitcher:
@@ -34,16 +41,19 @@ class GaitSwitcher:
         The gait the robot starts in (standing in that gait's start pose).
     transition_s : float
         How long a transition lasts (Table I's T_trans, 12 s).
+    crawl_stance : CrawlStance
+        The stance the quadruped crawls in.
     """
 
-    def __init__(self, robot: Robot, gait: str, transition_s: float = 12.0):
+    def __init__(self, robot: Robot, gait: str, transition_s: float = 12.0, crawl_stance: CrawlStance = SPLAYED_STANCE):
         if gait not in WALKERS:
             raise ValueError(f"gait: expected one of {sorted(WALKERS)}, got {gait!r}")
         self.robot = robot
         self.transition_s = transition_s
+        self.crawl_stance = crawl_stance
         self.gait = gait
         self.mode = WALKING
-        self.controller = WALKERS[gait](robot)
+        self.controller = CrawlWalker(robot, stance=crawl_stance) if gait == "quadruped" else BipedWalker(robot)
         self._start_s = 0.0
         self._next_gait: str | None = None
         self.transitions: list[tuple[float, float, str]] = []  #: (start [s], end [s], to gait)
@@ -71,6 +81,8 @@ class GaitSwitcher:
         if gait == self.gait:
             self.controller.set_speed(min(speed_mps, self.controller.max_speed_mps))
             return
+        if self.gait == "quadruped":
+            self.controller.change_stance(TRANSITION_STANCE)
         self.controller.set_speed(0.0)
         self.mode, self._next_gait = STOPPING, gait
 
@@ -79,7 +91,8 @@ class GaitSwitcher:
         if self.mode == TRANSITION and self.controller.done(time_s - self._start_s):
             self.transitions.append((self._start_s, time_s, self._next_gait))
             self.gait, self._next_gait = self._next_gait, None
-            self.controller = WALKERS[self.gait].from_robot(self.robot)
+            self.controller = (CrawlWalker.from_robot(self.robot, start_stance=TRANSITION_STANCE, stance=self.crawl_stance)
+                               if self.gait == "quadruped" else BipedWalker.from_robot(self.robot))
             self.mode, self._start_s = WALKING, time_s
         result = self.controller.targets(time_s - self._start_s, tilt_rad)
         if self.mode == STOPPING and result[2].phase == "standing":
