@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import dartpy as dart
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from robot import body_spec as spec
 from robot.body import Robot, build_robot, close_body_pairs
@@ -36,6 +37,19 @@ class Push:
     force_n: tuple[float, float, float]
     start_s: float
     duration_s: float
+
+
+def placed(positions, yaw_rad: float, offset_m) -> np.ndarray:
+    """Generalised positions of the robot turned by ``yaw_rad`` about the world's z axis and moved by ``offset_m``.
+
+    For starting an episode at another place and heading: the free joint's
+    rotation vector and position are turned, the joints are left as they are.
+    """
+    q = np.array(positions, dtype=float)
+    turn = Rotation.from_rotvec([0.0, 0.0, yaw_rad])
+    q[:3] = (turn * Rotation.from_rotvec(q[:3])).as_rotvec()
+    q[3:6] = turn.apply(q[3:6]) + offset_m
+    return q
 
 
 def _body_names(skeletons) -> frozenset[str]:

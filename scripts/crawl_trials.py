@@ -2,7 +2,10 @@
 
 Physics at 1 ms, the controller every 2 ms, falls from ``robot.falls`` judged
 against the crawl's planned torso tilt. One process, one episode at a time.
-Run ``python scripts/crawl_trials.py --help``.
+By default the robot starts in the transitions' default stance and crawls
+in the splayed one, as the gait switcher runs it. The seed draws the start
+(heading within 0.2 rad of the course's, 5 cm of place either way) and, on
+rough ground, the boxes. Run ``python scripts/crawl_trials.py --help``.
 """
 
 from __future__ import annotations
@@ -15,9 +18,9 @@ import numpy as np
 
 from robot.course import Course
 from robot.falls import FallDetector
-from robot.gait.crawl import SPLAYED_STANCE, CrawlStance, CrawlWalker
-from robot.sensors import measured_zmp, torso_pitch_roll_rad, torso_side_roll_rad
-from robot.simulation import Simulation
+from robot.gait.crawl import SPLAYED_STANCE, CrawlStance, CrawlWalker, stance_positions
+from robot.sensors import measured_zmp, torso_heading_rad, torso_pitch_roll_rad, torso_side_roll_rad
+from robot.simulation import Simulation, placed
 from robot.terrain import Flat, RoughGround, Steps, build_skeleton
 
 COURSES = {
@@ -41,8 +44,11 @@ def trial(course: str, speed_mps: float, seed: int = 0, distance_m: float = 2.5,
     """
     terrain = COURSES[course](seed).terrain()
     sim = Simulation([build_skeleton(terrain)])
-    walker = CrawlWalker(sim.robot, speed_mps=speed_mps, **walker_kwargs)
-    sim.robot.skeleton.setPositions(walker.initial_positions(ground_z_m=float(terrain.height_at(0.0, 0.0)) + 0.001))
+    rng = np.random.default_rng(seed)
+    start_stance = walker_kwargs.get("start_stance") or walker_kwargs.get("stance", CrawlStance())
+    q = stance_positions(sim.robot, start_stance, [0.0, 0.0, float(terrain.height_at(0.0, 0.0)) + 0.001])
+    sim.robot.skeleton.setPositions(placed(q, rng.uniform(-0.2, 0.2), [*rng.uniform(-0.05, 0.05, 2), 0.0]))
+    walker = CrawlWalker.from_robot(sim.robot, speed_mps=speed_mps, **walker_kwargs)
     detector = FallDetector()
     max_s = max_s or 1.3 * distance_m / speed_mps + 10.0
     start_x = sim.robot.skeleton.getCOM()[0]
@@ -79,7 +85,7 @@ def trial(course: str, speed_mps: float, seed: int = 0, distance_m: float = 2.5,
         "min_load_stance_n": round(float(settled[:, 2].min()), 1),
         "cog_err_rms_m": [round(float(np.sqrt(np.nanmean(settled[:, i] ** 2))), 3) for i in (5, 6)],
         "zmp_err_rms_m": [round(float(np.sqrt(np.nanmean(settled[:, i] ** 2))), 3) for i in (7, 8)],
-        "final_yaw_rad": round(float(np.arctan2(*sim.robot.pelvis.getWorldTransform().rotation()[[1, 0], 0])), 3),
+        "final_heading_rad": round(torso_heading_rad(sim.robot), 3),
         "wall_s": round(time.perf_counter() - wall, 1),
     }
 
@@ -91,11 +97,13 @@ def main(argv=None) -> None:
     parser.add_argument("--seeds", type=int, nargs="+", default=[0])
     parser.add_argument("--distance", type=float, default=2.5, help="COG travel to reach [m]")
     parser.add_argument("--max-s", type=float, default=None, help="simulated time limit [s]")
-    parser.add_argument("--stance", choices=sorted(STANCES), default="default")
+    parser.add_argument("--stance", choices=sorted(STANCES), default="splayed", help="the stance it crawls in")
+    parser.add_argument("--start-stance", choices=sorted(STANCES), default="default", help="the stance it starts in")
     args = parser.parse_args(argv)
     for seed in args.seeds:
-        print(json.dumps(trial(args.course, args.speed, seed, args.distance, args.max_s,
-                               stance=STANCES[args.stance]) | {"stance": args.stance}), flush=True)
+        result = trial(args.course, args.speed, seed, args.distance, args.max_s, stance=STANCES[args.stance],
+                       start_stance=STANCES[args.start_stance])
+        print(json.dumps(result | {"stance": args.stance, "start_stance": args.start_stance}), flush=True)
 
 
 if __name__ == "__main__":

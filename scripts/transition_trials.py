@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from robot.falls import FallDetector
 from robot.gait import transition
@@ -27,19 +26,10 @@ from robot.gait.biped import BipedWalker
 from robot.gait.crawl import CrawlWalker, limb_normal_forces_n
 from robot.ground_truth import support_margin_m
 from robot.sensors import limb_vertical_forces_n, torso_pitch_roll_rad
-from robot.simulation import Simulation
+from robot.simulation import Simulation, placed
 from robot.terrain import Flat, Terrain, build_skeleton
 
 WINDOW_STEPS = 20
-
-
-def placed(q, yaw_rad: float, offset_m) -> np.ndarray:
-    """Generalised positions ``q`` turned by ``yaw_rad`` about the world z axis and moved by ``offset_m``."""
-    q = np.array(q, dtype=float)
-    turn = Rotation.from_rotvec([0.0, 0.0, yaw_rad])
-    q[:3] = (turn * Rotation.from_rotvec(q[:3])).as_rotvec()
-    q[3:6] = turn.apply(q[3:6]) + offset_m
-    return q
 
 
 def trial(to: str, seed: int, force_noise_n: float = 0.0) -> dict:

@@ -11,6 +11,7 @@ from robot.gait.crawl import (
     LIMBS,
     SPLAYED_STANCE,
     STANDING,
+    CrawlStance,
     CrawlWalker,
     flat_hand_arm_angles_rad,
     limb_normal_forces_n,
@@ -23,24 +24,37 @@ from robot.kinematics import (
     rotation_y,
     rotation_z,
 )
-from robot.sensors import torso_pitch_roll_rad, torso_side_roll_rad
-from robot.simulation import Simulation
+from robot.gait.switcher import GaitSwitcher
+from robot.sensors import torso_heading_rad, torso_pitch_roll_rad, torso_side_roll_rad
+from robot.simulation import Simulation, placed
 from robot.terrain import Flat, Terrain, build_skeleton
 
 FALLS = FallDetector()  # judged against the crawl's planned torso tilt (CrawlReference.torso_tilt_rad)
 
 
-def crawl(speed_mps, seconds, commands=()):
-    """Crawl on flat ground; ``commands`` are (time [s], speed [m/s]) given to set_speed on the way."""
+def toe_out_rad(robot) -> dict[str, float]:
+    """How far each sole's toes point outward from the torso's heading [rad]."""
+    heading = torso_heading_rad(robot)
+    yaws = {side: np.arctan2(*sole.getWorldTransform().rotation()[[1, 0], 0]) for side, sole in robot.soles.items()}
+    return {"left": yaws["left"] - heading, "right": heading - yaws["right"]}
+
+
+def crawl(speed_mps, seconds, commands=(), start_yaw_rad=0.0, start_stance=None, **walker_kwargs):
+    """Crawl on flat ground from a start turned ``start_yaw_rad`` from the course's heading.
+
+    ``commands`` are (time [s], function of the walker), each called at the
+    first decision point from that time on, as the locomotion layer would.
+    """
     sim = Simulation([build_skeleton(Terrain.from_segments([Flat(2.0)]))])
-    walker = CrawlWalker(sim.robot, speed_mps=speed_mps)
-    sim.robot.skeleton.setPositions(walker.initial_positions(ground_z_m=0.001))
+    q = stance_positions(sim.robot, start_stance or walker_kwargs.get("stance", CrawlStance()), (0.0, 0.0, 0.001))
+    sim.robot.skeleton.setPositions(placed(q, start_yaw_rad, [0.0, 0.0, 0.0]))
+    walker = CrawlWalker.from_robot(sim.robot, speed_mps=speed_mps, start_stance=start_stance, **walker_kwargs)
     commands = list(commands)
-    trace = []
+    trace, reference = [], None
     for k in range(round(seconds / sim.time_step_s)):
         if k % 2 == 0:  # the controller every 2 ms, as in robot.episode
-            if commands and sim.time_s >= commands[0][0]:
-                walker.set_speed(commands.pop(0)[1])
+            if commands and sim.time_s >= commands[0][0] and reference is not None and reference.is_double_support:
+                commands.pop(0)[1](walker)
             targets, rates, reference = walker.targets(sim.time_s, torso_pitch_roll_rad(sim.robot))
         sim.step(targets, rates)
         if k % 20 == 0:
@@ -49,7 +63,8 @@ def crawl(speed_mps, seconds, commands=()):
             ends = {limb: body.getWorldTransform().translation().copy()
                     for limb, body in zip(LIMBS, (sim.robot.soles["left"], sim.robot.hands["left"],
                                                   sim.robot.soles["right"], sim.robot.hands["right"]))}
-            trace.append((reference, walker.limb_loads_n(), sim.robot.skeleton.getCOM().copy(), ends))
+            trace.append((reference, walker.limb_loads_n(), sim.robot.skeleton.getCOM().copy(), ends,
+                          torso_heading_rad(sim.robot), toe_out_rad(sim.robot)))
     return None, trace
 
 
@@ -61,7 +76,23 @@ def flat_crawl():
 @pytest.fixture(scope="module")
 def stop_and_go():
     """Stop at 4 s, start again at 12 s."""
-    return crawl(0.025, 16.0, commands=[(4.0, 0.0), (12.0, 0.025)])
+    return crawl(0.025, 16.0, commands=[(4.0, lambda walker: walker.set_speed(0.0)),
+                                        (12.0, lambda walker: walker.set_speed(0.025))])
+
+
+@pytest.fixture(scope="module")
+def into_splayed():
+    """From the default stance into the splayed one, the start turned 0.15 rad off the course."""
+    return crawl(0.025, 12.0, start_yaw_rad=0.15, start_stance=CrawlStance(), stance=SPLAYED_STANCE)
+
+
+@pytest.fixture(scope="module")
+def back_and_stop():
+    """Splayed at the fastest commanded speed, then back to the default stance and a stop, as before a transition."""
+    def back(walker):
+        walker.change_stance(CrawlStance())
+        walker.set_speed(0.0)
+    return crawl(0.0375, 20.0, commands=[(7.0, back)], stance=SPLAYED_STANCE)
 
 
 def test_the_arm_inverse_kinematics_places_the_hand_flat():
@@ -182,10 +213,10 @@ def test_a_stop_ends_standing_in_the_nominal_stance_and_a_speed_starts_again(sto
     first, last = standing[0], standing[-1]
     assert all(trace[i][0].phase == STANDING for i in range(first, last + 1))  # it stays standing
     assert trace[last][0].time_s < 12.1 and trace[-1][0].phase != STANDING  # until the new speed
-    reference, _, cog, ends = trace[last]
+    reference, _, cog, ends, *_ = trace[last]
     assert reference.is_double_support and reference.stance == frozenset(LIMBS)
     axis = (ends["left_front"] + ends["right_front"] - ends["left_rear"] - ends["right_rear"])[:2]
-    axis /= np.linalg.norm(axis)  # the body's own forward: the crawl has no heading control and turns ~0.1 rad
+    axis /= np.linalg.norm(axis)  # the body's own forward
     for kind in ("rear", "front"):  # each limb beside its partner (the plan's exactly; the hands slip ~2 cm)
         assert abs((ends[f"left_{kind}"] - ends[f"right_{kind}"])[:2] @ axis) < 0.025
     middle = np.mean([end[:2] for end in ends.values()], axis=0)
@@ -193,3 +224,56 @@ def test_a_stop_ends_standing_in_the_nominal_stance_and_a_speed_starts_again(sto
     assert last - first > 50  # standing for over a second, at rest: the COG moved < 5 mm in the last one
     assert np.linalg.norm(cog[:2] - trace[last - 50][2][:2]) < 0.005
     assert trace[-1][2][0] > cog[0] + 0.01  # and on again (its first shift sways back 3 cm first)
+
+
+def test_the_arm_inverse_kinematics_takes_a_given_shoulder_yaw():
+    shoulder, torso = np.array([0.1, 0.16, 0.40]), rotation_z(0.3) @ rotation_y(1.2)
+    for hand, yaw in (([0.35, 0.20, 0.0], 0.4), ([0.30, 0.10, 0.05], -0.3), ([0.25, 0.16, -0.02], 0.0)):
+        angles = arm_inverse_kinematics("left", shoulder, torso, hand, shoulder_yaw_rad=yaw)
+        position, rotation = arm_forward_kinematics("left", shoulder, torso, angles)
+        wrist = position + rotation @ [0.0, 0.0, 0.04]
+        assert angles[2] == yaw
+        assert np.allclose(wrist, np.add(hand, [0.0, 0.0, 0.04]), atol=1e-9)  # the wrist exactly, the hand tilted
+
+
+def test_the_heading_reads_the_yaw_of_a_pitched_trunk():
+    robot = build_robot()
+    for yaw in (0.0, 0.4, -1.2, 3.0):
+        transform = dart.math.Isometry3()
+        transform.set_rotation(rotation_z(yaw) @ rotation_y(1.25))
+        q = np.zeros(robot.skeleton.getNumDofs())
+        q[:6] = dart.dynamics.FreeJoint.convertToPositions(transform)
+        robot.skeleton.setPositions(q)
+        assert torso_heading_rad(robot) == pytest.approx(yaw, abs=1e-9)
+
+
+def test_the_crawl_changes_into_the_splayed_stance_and_turns_back_onto_the_course(into_splayed):
+    event, trace = into_splayed
+    assert event is None
+    assert abs(trace[0][4] - 0.15) < 0.02
+    *_, ends, heading, toe_out = trace[-1]
+    assert abs(heading) < 0.05  # from 0.15 rad off, at most 0.05 rad per COG shift
+    for side in ("left", "right"):
+        assert toe_out[side] == pytest.approx(SPLAYED_STANCE.sole_yaw_rad, abs=0.1)
+    width = np.linalg.norm((ends["left_rear"] - ends["right_rear"])[:2])
+    assert width == pytest.approx(2 * SPLAYED_STANCE.sole_y_m, abs=0.03)
+    assert trace[-1][2][0] - trace[0][2][0] > 0.1
+
+
+def test_a_splayed_crawl_returns_to_the_default_stance_to_stop(back_and_stop):
+    event, trace = back_and_stop
+    assert event is None
+    assert trace[-1][0].phase == STANDING
+    *_, ends, heading, toe_out = trace[-1]
+    for side in ("left", "right"):
+        assert abs(toe_out[side]) < 0.1
+    width = np.linalg.norm((ends["left_rear"] - ends["right_rear"])[:2])
+    assert width == pytest.approx(2 * CrawlStance().sole_y_m, abs=0.03)
+
+
+def test_the_switcher_crawls_splayed_and_returns_to_the_transition_stance_before_a_switch():
+    robot = build_robot()
+    switcher = GaitSwitcher(robot, "quadruped")
+    assert switcher.controller.stance == SPLAYED_STANCE
+    switcher.command("biped", 0.08)
+    assert switcher.mode == "stopping" and switcher.controller.stance == CrawlStance()
