@@ -28,6 +28,13 @@ planned distribution with the same total and centre of pressure. The plan
 is the most even distribution, and before a limb lifts its planned load
 ramps to zero (``unload``), so it leaves the ground unloaded.
 
+What it does not remove: with rigid contacts and velocity servos the
+solver's contact impulses alternate between limbs from one 1 ms step to
+the next (a sole reads 260 N, then 1 N), so even the 20 ms-filtered loads
+swing by a hundred newtons. Averaged over 100 ms, every limb carries more
+than 10 N in about 85 % of the COG shifts (55 % with the gain 100 times
+lower), a median least load of about 20 N.
+
 Attitude and COG
 ----------------
 Position-servoed limbs give the trunk no attitude of its own: the limb
@@ -404,7 +411,8 @@ class CrawlWalker:
         from where the robot stands.
     force_gain_m_per_n_s : float
         Rate of the twist of the limb heights per newton of twist in the load
-        error (0 turns the load control off).
+        error (0 turns the load control off): 0.05 mm/s per newton, so a
+        100 N error between the diagonals is about halved within 0.2 s.
     force_filter_s : float
         Low-pass time constant of the measured limb loads, which chatter
         from one physics step to the next on rigid contacts.
@@ -444,7 +452,7 @@ class CrawlWalker:
     def __init__(self, robot: Robot, speed_mps: float = 0.025, stride_m: float = STRIDE_M, clearance_m: float = 0.07,
                  sway_m: float = 0.06, cog_ahead_m: float = -0.03, stance: CrawlStance = CrawlStance(),
                  start_stance: CrawlStance | None = None, origin_m=(0.0, 0.0, 0.0),
-                 force_gain_m_per_n_s: float = 5e-7, force_filter_s: float = 0.02, touch_force_n: float = 15.0,
+                 force_gain_m_per_n_s: float = 5e-5, force_filter_s: float = 0.02, touch_force_n: float = 15.0,
                  search_speed_mps: float = 0.05, search_depth_m: float = 0.08, body_filter_s: float = 0.5,
                  attitude_return_s: float = 5.0, heading_rad: float = 0.0, course_heading_rad: float = 0.0,
                  max_turn_rad: float = 0.05, heading_filter_s: float = 1.0, stance_change_move_s: float = 1.5,
@@ -730,7 +738,8 @@ class CrawlWalker:
             turned = _smooth((u - _UNLOAD) / _LIFT) if abs(yaw_to) > abs(yaw_from) else carried
             self._sole_yaw_rad[side] = yaw_from + turned * (yaw_to - yaw_from)
         lowering = u > _UNLOAD + _LIFT + _CARRY
-        if lowering and (self._raw_loads_n[move["limb"]] >= self.touch_force_n or z <= start[2] - self.search_depth_m):
+        # the filtered load: a lifted sole's sensor also reads its own inertia, in spikes when its leg knocks the trunk
+        if lowering and (self._loads_n[move["limb"]] >= self.touch_force_n or z <= start[2] - self.search_depth_m):
             move["landed"] = True
             if kind == "rear":
                 self._sole_stance[side] = move["stance"]
@@ -774,7 +783,7 @@ class CrawlWalker:
         self._cog_offset_m = self._model.skeleton.getCOM() - pelvis_m
 
     def _read_loads(self, dt_s: float) -> None:
-        measured = self._raw_loads_n = limb_normal_forces_n(self.robot)
+        measured = limb_normal_forces_n(self.robot)
         blend = min(dt_s / self.force_filter_s, 1.0) if dt_s > 0 else 1.0
         for limb in LIMBS:
             self._loads_n[limb] += blend * (measured[limb] - self._loads_n[limb])
