@@ -44,13 +44,16 @@ def support_shift_m(robot: Robot, planned_soles_m, loads=None) -> np.ndarray:
     A robot measures its ZMP and COG relative to its feet, and its gait plans
     them relative to the planned feet; the two frames part as the robot
     slips or adjusts a step. Shifting the references by this puts them in
-    the frame of the feet as they are. Zero with no sole loaded. ``loads``
-    is :func:`robot.sensors.limb_loads` of now, if already read.
+    the frame of the feet as they are. With no sole loaded (the contact
+    solver leaves both unloaded for a 1 ms step now and then, and the
+    biped's plan has no anchor in the world) both soles count: a shift of
+    zero read a ZMP error of 1.9 m once. ``loads`` is
+    :func:`robot.sensors.limb_loads` of now, if already read.
     """
     loads = limb_loads(robot) if loads is None else loads
-    shifts = [sole.getWorldTransform().multiply([0.0, 0.0, BOTTOM_Z_M["sole"]])[:2] - planned_soles_m[side][:2]
-              for side, sole in robot.soles.items() if loads[f"{side}_sole"][1] >= CONTACT_FORCE_N]
-    return np.mean(shifts, axis=0) if shifts else np.zeros(2)
+    loaded = [side for side in robot.soles if loads[f"{side}_sole"][1] >= CONTACT_FORCE_N] or list(robot.soles)
+    return np.mean([robot.soles[side].getWorldTransform().multiply([0.0, 0.0, BOTTOM_Z_M["sole"]])[:2]
+                    - planned_soles_m[side][:2] for side in loaded], axis=0)
 
 
 def error_measurements(robot: Robot, zmp_m, zmp_reference_m, cog_reference_m, tilt_reference_rad: float,

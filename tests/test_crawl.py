@@ -286,4 +286,4 @@ def test_the_switcher_crawls_splayed_and_returns_to_the_transition_stance_before
     switcher = GaitSwitcher(robot, "quadruped")
     assert switcher.controller.stance == SPLAYED_STANCE
     switcher.command("biped", 0.08)
-    assert switcher.mode == "stopping" and switcher.controller.stance == CrawlStance()
+    assert switcher.mode == "stopping" and switcher.controller.stance_asked == CrawlStance()

@@ -6,7 +6,8 @@ import pytest
 from robot.body import standing_positions
 from robot.course import load_course
 from robot.falls import FallDetector
-from robot.sensors import measured_zmp, sole_loads, torso_rate_rad_s, torso_tilt_rad
+from robot.measurements import support_shift_m
+from robot.sensors import BOTTOM_Z_M, measured_zmp, sole_loads, torso_rate_rad_s, torso_tilt_rad
 from robot.simulation import Push, Simulation
 from robot.terrain import build_skeleton
 
@@ -77,3 +78,15 @@ def test_restoring_a_saved_state_replays_the_same_motion():
     sim.restore(state)
     hold(sim, targets, 0.3)
     np.testing.assert_array_equal(sim.robot.skeleton.getPositions(), first)
+
+
+def test_the_support_shift_keeps_the_frame_of_the_feet_when_the_solver_unloads_both_soles():
+    sim, _ = standing_simulation()
+    robot = sim.robot
+    soles = {side: sole.getWorldTransform().multiply([0.0, 0.0, BOTTOM_Z_M["sole"]]) for side, sole in
+             robot.soles.items()}
+    planned = {side: position - [1.0, 0.5, 0.0] for side, position in soles.items()}  # a plan in its own frame
+    loaded = {"left_sole": (None, 100.0), "right_sole": (None, 0.0)}
+    assert np.allclose(support_shift_m(robot, planned, loaded), [1.0, 0.5])
+    unloaded = {"left_sole": (None, 0.0), "right_sole": (None, 0.0)}  # one 1 ms step of the contact solver
+    assert np.allclose(support_shift_m(robot, planned, unloaded), [1.0, 0.5])

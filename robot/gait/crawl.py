@@ -85,7 +85,9 @@ at ``stance_change_pace_mps``, and a sole may step back to its new place.
 
 Stopping
 --------
-``set_speed(0.0)`` lets the cycle under way finish with moves that close
+``set_speed(0.0)`` waits for level ground under the four limbs (the
+transitions that follow need it: a sole on a step's edge tipped one over),
+then lets the cycle under way finish with moves that close
 the stagger between the sides (each limb then stands beside its partner, as
 in :class:`CrawlStance`), and a last shift brings the COG to the middle of
 the four limbs: the phase is then ``"standing"`` until a positive speed.
@@ -436,6 +438,9 @@ class CrawlWalker:
         step along the trunk's heading (see "Heading" above).
     heading_filter_s : float
         Time constant of the low-pass on the IMU's heading.
+    level_tolerance_m : float
+        A stop waits until the four limbs stand within this of one height:
+        the transitions that follow a stop need level ground.
     stance_change_move_s, stance_change_pace_mps : float
         The shortest time a sole's move to its place in another stance
         takes (its toes turn 1.3 rad in a fifth to a third of the move, and
@@ -456,13 +461,14 @@ class CrawlWalker:
                  search_speed_mps: float = 0.05, search_depth_m: float = 0.08, body_filter_s: float = 0.5,
                  attitude_return_s: float = 5.0, heading_rad: float = 0.0, course_heading_rad: float = 0.0,
                  max_turn_rad: float = 0.05, heading_filter_s: float = 1.0, stance_change_move_s: float = 1.5,
-                 stance_change_pace_mps: float = 0.025):
+                 stance_change_pace_mps: float = 0.025, level_tolerance_m: float = 0.015):
         self.robot = robot
         self.stride_m = stride_m
         self.clearance_m = clearance_m
         self.sway_m = sway_m
         self.cog_ahead_m = cog_ahead_m
         self.stance = stance
+        self._next_stance: CrawlStance | None = None  # asked for by change_stance, from the next COG shift
         self.start_stance = start = stance if start_stance is None else start_stance
         self.origin_m = np.asarray(origin_m, dtype=float)
         self.force_gain_m_per_n_s = force_gain_m_per_n_s
@@ -475,6 +481,7 @@ class CrawlWalker:
         self.course_heading_rad, self.max_turn_rad = course_heading_rad, max_turn_rad
         self.heading_filter_s = heading_filter_s
         self.stance_change_move_s, self.stance_change_pace_mps = stance_change_move_s, stance_change_pace_mps
+        self.level_tolerance_m = level_tolerance_m
         self._trunks: dict[CrawlStance, np.ndarray] = {}  # stance -> its trunk (see _stance_trunk)
         self._heading_rad = heading_rad  # of the plan's trunk
         self._measured_heading_rad = heading_rad  # low-passed IMU heading
@@ -547,15 +554,21 @@ class CrawlWalker:
             self._start_shift(self._previous[0])
 
     def change_stance(self, stance: CrawlStance) -> None:
-        """Crawl in ``stance`` from the next limb moves on.
+        """Crawl in ``stance`` from the next COG shift on.
 
         Each sole, in its next move, goes to its place in ``stance`` (its
         side offset and toe angle; its distance behind the hands, which keep
         their gait) and the trunk's height and pitches follow the soles, half
-        per sole. A stop (:meth:`set_speed` 0) given after this stands in
-        ``stance``.
+        per sole. A stop (:meth:`set_speed` 0) given with it stands in
+        ``stance``; while that stop waits for level ground, the crawl goes on
+        in the stance it has.
         """
-        self.stance = stance
+        self._next_stance = stance
+
+    @property
+    def stance_asked(self) -> CrawlStance:
+        """The stance the crawl has been asked to move in: :attr:`stance`, or the one :meth:`change_stance` gave."""
+        return self._next_stance or self.stance
 
     def initial_positions(self, ground_z_m: float = 0.0) -> np.ndarray:
         """Generalised positions of the start stance (pelvis free joint included), ground at ``ground_z_m``."""
@@ -648,7 +661,10 @@ class CrawlWalker:
 
     def _start_shift(self, time_s: float) -> None:
         """Plan the COG shift that starts at ``time_s`` (``self._phase`` is a shift): see :meth:`_shift_target`."""
-        self._closing = self.speed_mps == 0
+        level = self._on_level_ground()
+        if self._next_stance is not None and (self.speed_mps > 0 or level):
+            self.stance, self._next_stance = self._next_stance, None
+        self._closing = self.speed_mps == 0 and level
         self._to_stand = self._closing and self._in_nominal_stance()
         self._reanchor()
         turn = min(max(self.course_heading_rad - self._heading_rad, -self.max_turn_rad), self.max_turn_rad)
@@ -663,6 +679,11 @@ class CrawlWalker:
         if all(stance == self.stance for stance in self._sole_stance.values()):
             return self._pace_mps
         return min(self._pace_mps, self.stance_change_pace_mps)
+
+    def _on_level_ground(self) -> bool:
+        """True when the four limbs stand within ``level_tolerance_m`` of one height (as they found the ground)."""
+        heights = [end[2] for end in self._ends.values()]
+        return max(heights) - min(heights) <= self.level_tolerance_m
 
     def _in_nominal_stance(self) -> bool:
         """True when the soles stand in :attr:`stance` and each limb beside its partner (within a millimetre)."""
