@@ -1,0 +1,120 @@
+"""From simulated episodes to labelled training rows: Z within a horizon, and splits by episode.
+
+Z (the fall node) is 1 for a sample when the episode's fall, read off the
+physics by :class:`robot.falls.FallDetector`, comes within ``horizon_s``
+after it. Which rows are kept follows from what is known about them:
+
+* an episode that fell: every row up to the fall, Z = 1 in the last
+  ``horizon_s`` before it;
+* an episode that reached the goal: every row, Z = 0 (nothing fell after);
+* an episode that ran out of time: Z = 0, but its last ``horizon_s`` are
+  dropped, since a fall just after the end would make them 1 (censored);
+* a diverged episode (the solver blew up, not the robot) is refused: it says
+  nothing about falls.
+
+Rows logged during a transition are dropped too: the locomotion layer
+neither estimates nor decides then (the paper's Section VI), so the model
+is never asked about them.
+
+Training, validation and test sets are split by episode, never by row:
+rows 20 ms apart in one episode are nearly the same, and a split by row
+would test the model on the episodes it learned from.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+
+#: Episode outcomes that carry labels (see the module docstring).
+LABELLED_OUTCOMES = ("fall", "goal", "timeout")
+#: The modes of the episode log in which the locomotion layer reads Falling Risk.
+ESTIMATING_MODES = ("walking", "stopping")
+SPLITS = ("train", "validation", "test")
+
+
+def fall_labels(log: pd.DataFrame, outcome: str, horizon_s: float) -> pd.DataFrame:
+    """The rows of one episode's log that carry a label, with the label Z (0/1) added.
+
+    Parameters
+    ----------
+    log : pandas.DataFrame
+        :attr:`robot.episode.Episode.log`: needs ``time_s``, ``mode`` and
+        ``fall``.
+    outcome : str
+        The episode's outcome (``Episode.summary["outcome"]``).
+    horizon_s : float
+        H: a sample is labelled 1 when the fall comes at most this long after it.
+
+    Raises
+    ------
+    ValueError
+        For a diverged (or unknown) outcome, a horizon that is not positive
+        and finite, missing columns, or a log whose fall flag contradicts
+        its outcome.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> log = pd.DataFrame({"time_s": [0.0, 0.5, 1.0, 1.5, 2.0], "mode": "walking",
+    ...                     "fall": [False, False, False, False, True]})
+    >>> fall_labels(log, "fall", horizon_s=1.0)["Z"].tolist()
+    [0, 0, 1, 1, 1]
+    >>> fall_labels(log.assign(fall=False), "timeout", horizon_s=1.0)["time_s"].tolist()  # the end is censored
+    [0.0, 0.5, 1.0]
+    """
+    if outcome not in LABELLED_OUTCOMES:
+        raise ValueError(f"outcome: only {LABELLED_OUTCOMES} episodes carry labels, got {outcome!r}")
+    if not (isinstance(horizon_s, (int, float)) and math.isfinite(horizon_s) and horizon_s > 0):
+        raise ValueError(f"horizon_s: must be positive and finite, got {horizon_s!r}")
+    missing = [column for column in ("time_s", "mode", "fall") if column not in log.columns]
+    if missing:
+        raise ValueError(f"log: missing column(s) {missing}")
+    falls = log["time_s"][log["fall"].astype(bool)]
+    if outcome == "fall" and falls.empty:
+        raise ValueError("log: the outcome is a fall but no row is flagged as one")
+    if outcome != "fall" and not falls.empty:
+        raise ValueError(f"log: a row is flagged as a fall but the outcome is {outcome!r}")
+    time_s = log["time_s"].to_numpy(dtype=float)
+    if outcome == "fall":
+        fall_s = float(falls.iloc[0])
+        keep = time_s <= fall_s
+        z = (fall_s - time_s <= horizon_s).astype(np.int8)
+    else:
+        keep = time_s <= time_s[-1] - horizon_s if outcome == "timeout" else np.ones(len(log), dtype=bool)
+        z = np.zeros(len(log), dtype=np.int8)
+    keep &= log["mode"].isin(ESTIMATING_MODES).to_numpy()
+    return log.assign(Z=z)[keep].reset_index(drop=True)
+
+
+def split_by_episode(episodes, fractions=(0.6, 0.2, 0.2), seed: int = 0) -> dict:
+    """Assign each episode to one of :data:`SPLITS`, in the given fractions, at random but by ``seed``.
+
+    Parameters
+    ----------
+    episodes : iterable
+        Episode identifiers (their indices or seeds); repeats are one episode.
+    fractions : three floats
+        Shares of train, validation and test; they must sum to 1. Each set
+        gets ``round(share * n)`` episodes, the test set what is left.
+    seed : int
+        The same seed and the same episodes give the same split.
+
+    Examples
+    --------
+    >>> split = split_by_episode(range(10), seed=1)
+    >>> sorted(split.values()).count("test"), len(split)
+    (2, 10)
+    """
+    ids = sorted(set(episodes))
+    fractions = tuple(float(f) for f in fractions)
+    if len(fractions) != len(SPLITS) or min(fractions) < 0 or not math.isclose(sum(fractions), 1.0):
+        raise ValueError(f"fractions: three non-negative shares summing to 1, got {fractions}")
+    order = np.random.default_rng(seed).permutation(len(ids))
+    n_train = round(fractions[0] * len(ids))
+    n_validation = min(round(fractions[1] * len(ids)), len(ids) - n_train)
+    names = np.array(["train"] * n_train + ["validation"] * n_validation
+                     + ["test"] * (len(ids) - n_train - n_validation))
+    return {ids[i]: str(names[rank]) for rank, i in enumerate(order)}

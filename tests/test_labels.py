@@ -1,0 +1,72 @@
+"""Labels from episode logs (Z within a horizon) and splits by episode."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from learning.labels import SPLITS, fall_labels, split_by_episode
+
+
+def episode_log(seconds=10.0, fall_at_s=None, transition=(None, None)):
+    time_s = np.round(np.arange(0.0, seconds + 1e-9, 0.02), 3)
+    if fall_at_s is not None:
+        time_s = time_s[time_s <= fall_at_s]
+    mode = np.where((time_s >= (transition[0] or np.inf)) & (time_s < (transition[1] or np.inf)), "transition",
+                    "walking")
+    fall = np.zeros(len(time_s), dtype=bool)
+    if fall_at_s is not None:
+        fall[-1] = True
+    return pd.DataFrame({"time_s": time_s, "mode": mode, "fall": fall, "x1": np.linspace(0, 1, len(time_s))})
+
+
+@pytest.mark.parametrize("horizon_s", [0.5, 1.0, 2.0])
+def test_z_is_one_exactly_within_the_horizon_before_the_fall(horizon_s):
+    rows = fall_labels(episode_log(fall_at_s=6.0), "fall", horizon_s)
+    assert rows["time_s"].max() == 6.0
+    assert (rows.loc[rows["Z"] == 1, "time_s"] >= 6.0 - horizon_s - 1e-9).all()
+    assert (rows.loc[rows["Z"] == 0, "time_s"] < 6.0 - horizon_s).all()
+    assert rows["Z"].sum() == round(horizon_s / 0.02) + 1
+
+
+def test_an_episode_at_the_goal_is_all_zero_and_a_timeout_loses_its_censored_end():
+    log = episode_log(seconds=10.0)
+    goal = fall_labels(log, "goal", 1.0)
+    assert len(goal) == len(log) and goal["Z"].eq(0).all()
+    timeout = fall_labels(log, "timeout", 1.0)
+    assert timeout["time_s"].max() == pytest.approx(9.0) and timeout["Z"].eq(0).all()
+
+
+def test_rows_in_a_transition_are_dropped_and_the_rest_keep_their_columns():
+    rows = fall_labels(episode_log(transition=(2.0, 4.0)), "goal", 1.0)
+    assert not rows["time_s"].between(2.0, 3.99).any()
+    assert {"x1", "Z", "mode"} <= set(rows.columns)
+
+
+@pytest.mark.parametrize("outcome, log, match", [
+    ("diverged", episode_log(), "outcome"),
+    ("fall", episode_log(), "no row is flagged"),
+    ("goal", episode_log(fall_at_s=3.0), "flagged as a fall"),
+    ("goal", episode_log().drop(columns="fall"), "missing column"),
+])
+def test_episodes_that_cannot_be_labelled_are_refused_by_name(outcome, log, match):
+    with pytest.raises(ValueError, match=match):
+        fall_labels(log, outcome, 1.0)
+
+
+@pytest.mark.parametrize("horizon_s", [0.0, -1.0, float("nan"), float("inf")])
+def test_a_horizon_must_be_positive_and_finite(horizon_s):
+    with pytest.raises(ValueError, match="horizon_s"):
+        fall_labels(episode_log(), "goal", horizon_s)
+
+
+def test_splits_are_by_episode_in_the_fractions_and_repeatable():
+    episodes = np.repeat(np.arange(50), 7)  # 7 rows per episode
+    split = split_by_episode(episodes, seed=3)
+    assert len(split) == 50 and set(split.values()) == set(SPLITS)
+    counts = {name: list(split.values()).count(name) for name in SPLITS}
+    assert counts == {"train": 30, "validation": 10, "test": 10}
+    assert split == split_by_episode(range(50), seed=3)
+    assert split != split_by_episode(range(50), seed=4)
+    assert split_by_episode(range(3), fractions=(0.5, 0.5, 0.0)).keys() == {0, 1, 2}
+    with pytest.raises(ValueError, match="fractions"):
+        split_by_episode(range(5), fractions=(0.5, 0.4, 0.2))
