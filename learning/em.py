@@ -1,0 +1,202 @@
+"""CPTs from raw measurements by expectation-maximisation, the X evidence as the core reads it.
+
+The core never observes the measured nodes X: eq. 2-3 turn a reading x_i
+into Pr(X_i = 1), the root's marginal, and the network does the rest. A
+training row is read the same way here: its x gives every X a prior
+(:func:`falling_risk.evidence.probability_true` with the sigma of the row's
+gait), its gait and Z are observed, and Y1..Y3 are observed where the
+simulator labels them or latent where it does not. So X (and an unlabelled
+Y) are hidden variables, and the CPTs of the factors and the fall node are
+fitted by EM: the E-step is exact (every configuration of the hidden nodes
+is enumerated, 2**6 for X and 2**3 for Y in the paper's network), the
+M-step adds the Dirichlet prior of :class:`learning.parameters.CPTEstimator`
+to the expected counts. The likelihood of a row is the core's own
+Pr(Z | x, gait) (times Pr(Y | x) when Y is labelled), so what EM maximises is
+what the model reports: Falling Risk.
+
+Discretising x (X_i = 1 when |x_i| is over some threshold) would make the
+data complete and the fit a single count, but it would fit a different
+model from the one the core evaluates, which feeds it probabilities.
+
+With Y latent the factors' CPTs are not identifiable from (x, gait, Z) alone
+(FACTS.md): only Pr(Z | x, gait) is. EM then keeps whatever meaning the
+start model gives the factors, which is why it starts from a fit on
+labelled rows, or from the hand-set model.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pandas as pd
+
+from falling_risk.evidence import probability_true
+from falling_risk.model import FallingRiskModel
+from falling_risk.network import conditional_true, node_states
+from learning.parameters import CPTEstimator, InvalidTrainingDataError, encode_rows
+
+
+class SoftEvidenceEM:
+    """Fit the factor and fall CPTs of a structure to rows of (x, gait, Z[, Y]) by EM.
+
+    Parameters
+    ----------
+    start : FallingRiskModel
+        The model EM starts from; it also gives the structure and the x_max
+        table (the sigma of eq. 3 per gait).
+    prior, equivalent_sample_size, pseudo_counts
+        The Dirichlet prior of the M-step (see :class:`CPTEstimator`).
+    max_iterations : int
+        Upper bound on EM iterations.
+    tolerance : float
+        Stop once the mean log-likelihood per row gains less than this.
+    chunk_rows : int
+        Rows per E-step block (memory: rows x configurations x 8 bytes).
+
+    Attributes
+    ----------
+    model_ : FallingRiskModel
+        The fitted model (after :meth:`fit`).
+    log_likelihood_ : list of float
+        Mean log-likelihood per row of each model EM went through, the start first.
+
+    Examples
+    --------
+    >>> import numpy as np, pandas as pd
+    >>> from falling_risk import paper_model
+    >>> rng = np.random.default_rng(0)
+    >>> x = np.abs(rng.normal(0.0, 0.03, (200, 6)))
+    >>> rows = pd.DataFrame(x, columns=[f"X{i}" for i in range(1, 7)]).assign(
+    ...     gait="biped", Z=(x[:, 0] > 0.04).astype(int))
+    >>> em = SoftEvidenceEM(paper_model(), max_iterations=5).fit(rows)
+    >>> em.log_likelihood_[-1] > em.log_likelihood_[0]
+    True
+    """
+
+    def __init__(self, start: FallingRiskModel, *, prior: str = "bdeu", equivalent_sample_size=5.0,
+                 pseudo_counts=None, max_iterations: int = 50, tolerance: float = 1e-6, chunk_rows: int = 8192):
+        if not (isinstance(max_iterations, int) and max_iterations >= 0):
+            raise ValueError(f"max_iterations: a non-negative integer, got {max_iterations!r}")
+        self.start = start
+        self.structure = start.structure
+        self.limits = start.limits
+        self.max_iterations, self.tolerance, self.chunk_rows = max_iterations, float(tolerance), int(chunk_rows)
+        self._estimator = CPTEstimator(self.structure, self.limits.gaits, prior=prior,
+                                       equivalent_sample_size=equivalent_sample_size, pseudo_counts=pseudo_counts)
+        self._fitted = (*self.structure.factors, self.structure.fall)
+
+    def fit(self, rows: pd.DataFrame) -> SoftEvidenceEM:
+        """Run EM on ``rows``: the measured nodes' raw readings, ``gait``, Z, and optionally every factor.
+
+        Rows must be complete: a reading that is NaN or infinite, a gait the
+        model does not know, or a Z that is not 0/1 raises
+        :class:`InvalidTrainingDataError` naming the column.
+        """
+        data = self._encode(rows)
+        tables = self._tables(self.start)
+        self.log_likelihood_ = []
+        for iteration in range(self.max_iterations + 1):
+            counts, log_likelihood = self._expected_counts(data, tables)
+            self.log_likelihood_.append(log_likelihood / data["n_rows"])
+            converged = iteration > 0 and self.log_likelihood_[-1] - self.log_likelihood_[-2] < self.tolerance
+            if converged or iteration == self.max_iterations:
+                break
+            for node in self._fitted:
+                self._estimator.counts[node] = counts[node]
+            tables = {node: self._estimator.cpt(node) for node in self._fitted}
+        self.n_iterations_ = iteration
+        self.model_ = FallingRiskModel.from_tables(
+            self.structure, self.limits, {node: tables[node][..., 1] for node in self._fitted}, cpt_source="learned")
+        return self
+
+    def predict_risk(self, rows: pd.DataFrame) -> np.ndarray:
+        """Pr(Z = 1 | x, gait) of every row under the fitted model, by the E-step's own sums."""
+        data = self._encode(rows.assign(Z=0), labels=False)
+        return self._fall_probability(data, self._tables(self.model_))
+
+    # --- data ----------------------------------------------------------------------------------
+    def _encode(self, rows: pd.DataFrame, labels: bool = True) -> dict:
+        measured, gaits = self.structure.measured, self.limits.gaits
+        missing = [c for c in (*measured, "gait", "Z") if c not in rows.columns]
+        if missing:
+            raise InvalidTrainingDataError(f"rows: missing column(s) {missing}")
+        x = rows[list(measured)].to_numpy(dtype=float)
+        bad = ~np.isfinite(x)
+        if bad.any():
+            row, column = np.argwhere(bad)[0]
+            raise InvalidTrainingDataError(
+                f"column {measured[column]!r}: reading {x[row, column]!r} at row {rows.index[row]!r}; "
+                "training rows need every reading (drop or impute dropouts first)")
+        states = node_states(self.structure, gaits)
+        labelled = [y for y in self.structure.factors if y in rows.columns] if labels else []
+        if labelled and len(labelled) != len(self.structure.factors):
+            raise InvalidTrainingDataError(f"rows: label all factors {list(self.structure.factors)} or none; "
+                                           f"got {labelled}")
+        codes = encode_rows(rows, {node: states[node] for node in ("gait", "Z", *labelled)})
+        gait = codes["gait"].astype(np.intp)
+        sigma = np.stack([self.limits.sigma(g) for g in gaits])[gait]
+        return {"p": probability_true(x, sigma), "gait": gait, "Z": codes["Z"].astype(np.intp),
+                "Y": {y: codes[y].astype(np.intp) for y in labelled}, "n_rows": len(rows)}
+
+    def _tables(self, model: FallingRiskModel) -> dict[str, np.ndarray]:
+        """Pr(node | parents) with the node's own two states last, for every fitted node."""
+        states = node_states(self.structure, self.limits.gaits)
+        tables = {}
+        for node in self._fitted:
+            p_true = conditional_true(model.network, node, self.structure.parents_of(node), states)
+            tables[node] = np.stack([1.0 - p_true, p_true], axis=-1)
+        return tables
+
+    # --- E-step --------------------------------------------------------------------------------
+    def _configurations(self, latent: tuple[str, ...]) -> np.ndarray:
+        """Every 0/1 assignment of the hidden nodes: shape (2**len(latent), len(latent))."""
+        return np.array(list(itertools.product((0, 1), repeat=len(latent))), dtype=np.intp)
+
+    def _joint(self, data: dict, tables: dict, rows: slice):
+        """Pr(hidden configuration, observed nodes | x) for a block of rows: (rows, configurations),
+        with the hidden nodes and their configurations."""
+        measured, factors = self.structure.measured, self.structure.factors
+        hidden = (*measured, *[y for y in factors if y not in data["Y"]])
+        config = self._configurations(hidden)
+        column = {node: config[:, i][None, :] for i, node in enumerate(hidden)}
+        observed = {"gait": data["gait"][rows, None], self.structure.fall: data["Z"][rows, None],
+                    **{y: codes[rows, None] for y, codes in data["Y"].items()}}
+        value = {**column, **observed}
+        p = data["p"][rows]
+        joint = np.ones((p.shape[0], len(config)))
+        for i, node in enumerate(measured):
+            joint *= np.where(column[node] == 1, p[:, i, None], 1.0 - p[:, i, None])
+        for node in self._fitted:
+            index = tuple(value[parent] for parent in self.structure.parents_of(node)) + (value[node],)
+            joint *= tables[node][index]
+        return joint, value
+
+    def _expected_counts(self, data: dict, tables: dict):
+        counts = {node: np.zeros(tables[node].shape) for node in self._fitted}
+        log_likelihood = 0.0
+        for start in range(0, data["n_rows"], self.chunk_rows):
+            rows = slice(start, start + self.chunk_rows)
+            joint, value = self._joint(data, tables, rows)
+            likelihood = joint.sum(axis=1, keepdims=True)
+            if not (likelihood > 0).all():
+                row = start + int(np.flatnonzero(likelihood[:, 0] <= 0)[0])
+                raise InvalidTrainingDataError(f"row {row}: impossible under the model EM went from "
+                                               "(a CPT entry of 0 where the row needs one); start from a smoothed fit")
+            log_likelihood += float(np.log(likelihood).sum())
+            posterior = joint / likelihood
+            for node in self._fitted:
+                family = (*self.structure.parents_of(node), node)
+                shape = counts[node].shape
+                index = np.ravel_multi_index(tuple(np.broadcast_to(value[v], posterior.shape) for v in family), shape)
+                counts[node] += np.bincount(index.ravel(), weights=posterior.ravel(),
+                                            minlength=counts[node].size).reshape(shape)
+        return counts, log_likelihood
+
+    def _fall_probability(self, data: dict, tables: dict) -> np.ndarray:
+        result = np.empty(data["n_rows"])
+        ones = {**data, "Z": np.ones_like(data["Z"])}
+        for start in range(0, data["n_rows"], self.chunk_rows):
+            rows = slice(start, start + self.chunk_rows)
+            result[rows] = self._joint(ones, tables, rows)[0].sum(axis=1)
+        return result
