@@ -7,9 +7,10 @@ training row is read the same way here: its x gives every X a prior
 gait), its gait and Z are observed, and Y1..Y3 are observed where the
 simulator labels them or latent where it does not. So X (and an unlabelled
 Y) are hidden variables, and the CPTs of the factors and the fall node are
-fitted by EM: the E-step is exact (every configuration of the hidden nodes
-is enumerated, 2**6 for X and 2**3 for Y in the paper's network), the
-M-step adds the Dirichlet prior of :class:`learning.parameters.CPTEstimator`
+fitted by EM: the E-step is exact (given x, the factors fall into groups
+that share no measured parent; each group's X are summed out on its own,
+and only the factors' joint states, 2**3 in the paper's network, meet in
+Z), the M-step adds the Dirichlet prior of :class:`learning.parameters.CPTEstimator`
 to the expected counts. The likelihood of a row is the core's own
 Pr(Z | x, gait) (times Pr(Y | x) when Y is labelled), so what EM maximises is
 what the model reports: Falling Risk.
@@ -149,54 +150,90 @@ class SoftEvidenceEM:
         return tables
 
     # --- E-step --------------------------------------------------------------------------------
-    def _configurations(self, latent: tuple[str, ...]) -> np.ndarray:
-        """Every 0/1 assignment of the hidden nodes: shape (2**len(latent), len(latent))."""
-        return np.array(list(itertools.product((0, 1), repeat=len(latent))), dtype=np.intp)
+    def _blocks(self) -> list[tuple[tuple[str, ...], tuple[str, ...]]]:
+        """Factors grouped by shared measured parents: (factors, their measured parents) per group.
 
-    def _joint(self, data: dict, tables: dict, rows: slice):
-        """Pr(hidden configuration, observed nodes | x) for a block of rows: (rows, configurations),
-        with the hidden nodes and their configurations."""
-        measured, factors = self.structure.measured, self.structure.factors
-        hidden = (*measured, *[y for y in factors if y not in data["Y"]])
-        config = self._configurations(hidden)
-        column = {node: config[:, i][None, :] for i, node in enumerate(hidden)}
-        observed = {"gait": data["gait"][rows, None], self.structure.fall: data["Z"][rows, None],
-                    **{y: codes[rows, None] for y, codes in data["Y"].items()}}
-        value = {**column, **observed}
-        p = data["p"][rows]
-        joint = np.ones((p.shape[0], len(config)))
-        for i, node in enumerate(measured):
-            joint *= np.where(column[node] == 1, p[:, i, None], 1.0 - p[:, i, None])
-        for node in self._fitted:
-            index = tuple(value[parent] for parent in self.structure.parents_of(node)) + (value[node],)
-            joint *= tables[node][index]
-        return joint, value
+        Given x the groups are independent, so each group's hidden X are
+        summed out on their own (4 configurations per factor in the paper's
+        network) and only the factors' joint states, 2**3, meet in Z.
+        """
+        groups: list[tuple[set, set]] = []
+        for factor in self.structure.factors:
+            xs = {p for p in self.structure.parents_of(factor) if p in self.structure.measured}
+            joined = [g for g in groups if g[1] & xs]
+            merged = ({factor}.union(*(g[0] for g in joined)), xs.union(*(g[1] for g in joined)))
+            groups = [g for g in groups if g not in joined] + [merged]
+        order = self.structure.factors + self.structure.measured
+        return [(tuple(sorted(f, key=order.index)), tuple(sorted(x, key=order.index))) for f, x in groups]
+
+    def _posterior(self, data: dict, tables: dict, rows: slice):
+        """For a block of rows: the likelihood of each row, and per fitted node the posterior mass over its
+        family's states as (flat family index, weight) arrays, for the expected counts."""
+        factors, fall = self.structure.factors, self.structure.fall
+        p, gait, z = data["p"][rows], data["gait"][rows], data["Z"][rows]
+        n = len(gait)
+        y_config = _configurations(len(factors))  # the factors' joint states, in factor order
+        weight = np.ones((n, len(y_config)))
+        groups = []
+        for block, xs in self._blocks():
+            u_config, b_config = _configurations(len(xs)), _configurations(len(block))
+            prior = np.ones((n, len(u_config)))
+            for i, node in enumerate(xs):
+                column = p[:, self.structure.measured.index(node), None]
+                prior *= np.where(u_config[:, i] == 1, column, 1.0 - column)
+            value = {"gait": gait[:, None, None],
+                     **{node: u_config[None, :, i, None] for i, node in enumerate(xs)},
+                     **{node: b_config[None, None, :, i] for i, node in enumerate(block)}}
+            joint = prior[:, :, None] * np.ones((1, 1, len(b_config)))
+            for factor in block:
+                joint = joint * tables[factor][tuple(value[q] for q in (*self.structure.parents_of(factor), factor))]
+            marginal = joint.sum(axis=1)  # Pr(block's factors | x): (rows, block states)
+            code = _state_code(y_config[:, [factors.index(f) for f in block]])
+            weight *= marginal[:, code]
+            groups.append((block, value, joint, marginal, code))
+        value_z = {"gait": gait[:, None], fall: z[:, None], **{f: y_config[None, :, i] for i, f in enumerate(factors)}}
+        weight *= tables[fall][tuple(value_z[q] for q in (*self.structure.parents_of(fall), fall))]
+        for factor, labels in data["Y"].items():
+            weight *= y_config[None, :, factors.index(factor)] == labels[rows, None]
+        likelihood = weight.sum(axis=1)
+        if not (likelihood > 0).all():
+            row = rows.start + int(np.flatnonzero(likelihood <= 0)[0])
+            raise InvalidTrainingDataError(f"row {row}: impossible under the model EM went from "
+                                           "(a CPT entry of 0 where the row needs one); start from a smoothed fit")
+        posterior = weight / likelihood[:, None]
+        masses = {fall: (value_z, posterior)}
+        for block, value, joint, marginal, code in groups:
+            share = posterior @ (code[:, None] == np.arange(marginal.shape[1])[None, :])  # Pr(block states | all)
+            mass = joint * np.divide(share, marginal, out=np.zeros_like(share), where=marginal > 0)[:, None, :]
+            for factor in block:
+                masses[factor] = (value, mass)
+        return likelihood, masses
 
     def _expected_counts(self, data: dict, tables: dict):
         counts = {node: np.zeros(tables[node].shape) for node in self._fitted}
         log_likelihood = 0.0
         for start in range(0, data["n_rows"], self.chunk_rows):
-            rows = slice(start, start + self.chunk_rows)
-            joint, value = self._joint(data, tables, rows)
-            likelihood = joint.sum(axis=1, keepdims=True)
-            if not (likelihood > 0).all():
-                row = start + int(np.flatnonzero(likelihood[:, 0] <= 0)[0])
-                raise InvalidTrainingDataError(f"row {row}: impossible under the model EM went from "
-                                               "(a CPT entry of 0 where the row needs one); start from a smoothed fit")
+            likelihood, masses = self._posterior(data, tables, slice(start, start + self.chunk_rows))
             log_likelihood += float(np.log(likelihood).sum())
-            posterior = joint / likelihood
-            for node in self._fitted:
+            for node, (value, mass) in masses.items():
                 family = (*self.structure.parents_of(node), node)
-                shape = counts[node].shape
-                index = np.ravel_multi_index(tuple(np.broadcast_to(value[v], posterior.shape) for v in family), shape)
-                counts[node] += np.bincount(index.ravel(), weights=posterior.ravel(),
-                                            minlength=counts[node].size).reshape(shape)
+                index = np.ravel_multi_index(tuple(np.broadcast_to(value[v], mass.shape) for v in family),
+                                             counts[node].shape)
+                counts[node] += np.bincount(index.ravel(), weights=mass.ravel(),
+                                            minlength=counts[node].size).reshape(counts[node].shape)
         return counts, log_likelihood
 
     def _fall_probability(self, data: dict, tables: dict) -> np.ndarray:
-        result = np.empty(data["n_rows"])
-        ones = {**data, "Z": np.ones_like(data["Z"])}
-        for start in range(0, data["n_rows"], self.chunk_rows):
-            rows = slice(start, start + self.chunk_rows)
-            result[rows] = self._joint(ones, tables, rows)[0].sum(axis=1)
-        return result
+        ones = {**data, "Z": np.ones_like(data["Z"]), "Y": {}}
+        return np.concatenate([self._posterior(ones, tables, slice(start, start + self.chunk_rows))[0]
+                               for start in range(0, data["n_rows"], self.chunk_rows)])
+
+
+def _configurations(n_nodes: int) -> np.ndarray:
+    """Every 0/1 assignment of ``n_nodes`` nodes, the last varying fastest: shape (2**n_nodes, n_nodes)."""
+    return np.array(list(itertools.product((0, 1), repeat=n_nodes)), dtype=np.intp).reshape(2**n_nodes, n_nodes)
+
+
+def _state_code(assignments: np.ndarray) -> np.ndarray:
+    """Row index in :func:`_configurations` of each 0/1 assignment (the last node varying fastest)."""
+    return assignments @ (2 ** np.arange(assignments.shape[1])[::-1])

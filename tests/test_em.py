@@ -9,6 +9,7 @@ from falling_risk.evidence import probability_true
 from falling_risk.network import conditional_true, node_states
 from learning.em import SoftEvidenceEM
 from learning.parameters import InvalidTrainingDataError
+from random_models import random_measurements, random_model
 
 MODEL = paper_model()
 STRUCTURE = MODEL.structure
@@ -80,3 +81,15 @@ def test_with_latent_factors_the_likelihood_rises_and_the_risk_moves_to_the_trut
 def test_bad_rows_are_refused_by_name(change, match):
     with pytest.raises(InvalidTrainingDataError, match=match):
         SoftEvidenceEM(MODEL, max_iterations=1).fit(change(sampled_rows(50)))
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_on_random_structures_the_e_step_is_the_cores_risk(seed):
+    # Factors that share measured parents, have none, or do not reach Z; one to three gaits.
+    model = random_model(seed)
+    x = np.abs(random_measurements(seed, model, 200))
+    gaits = np.array(model.gaits)[np.arange(200) % len(model.gaits)]
+    core = model.risk_batch(x)[np.arange(200), np.arange(200) % len(model.gaits)]
+    rows = pd.DataFrame(x, columns=list(model.structure.measured)).assign(gait=gaits, Z=(core > 0.5).astype(int))
+    em = SoftEvidenceEM(model, max_iterations=0).fit(rows)  # (random CPTs hold 0s and 1s: Z a possible label)
+    assert np.allclose(em.predict_risk(rows), core, atol=1e-12)
