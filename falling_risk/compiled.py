@@ -188,6 +188,16 @@ class CompiledEvaluator:
             blocks, segments, *p_true[structure.fall], n_gaits
         )
 
+    def __getstate__(self) -> dict:
+        """Picklable (for process pools and scikit-learn's joblib): the per-thread workspaces stay behind."""
+        state = self.__dict__.copy()
+        del state["_workspaces"]
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._workspaces = threading.local()
+
     def probabilities(self, x: np.ndarray) -> np.ndarray:
         """Eq. 2-3 for every gait: Pr(X = 1), (n_rows, n_measured) -> (n_rows, n_gaits, n_measured)."""
         x = np.asarray(x, dtype=float).reshape(-1, self.n_measured)
