@@ -1,0 +1,47 @@
+"""Structure learning within the core's layers, and structures compared on held-out rows."""
+
+import numpy as np
+import pytest
+
+from falling_risk import NetworkStructure
+from learning.em import SoftEvidenceEM
+from learning.structure import allowed_edges, held_out_log_likelihood, learn_structure, most_probable_states
+from test_em import MODEL, STRUCTURE, sampled_rows
+
+
+@pytest.fixture(scope="module")
+def rows():
+    return sampled_rows(20000, seed=11)
+
+
+def test_rows_drawn_from_the_paper_network_give_back_its_structure(rows):
+    assert learn_structure(rows, MODEL.limits) == STRUCTURE
+
+
+def test_on_noise_the_structure_still_keeps_the_layers():
+    noise = sampled_rows(3000, seed=12).sample(frac=1.0, random_state=0)
+    noise[["Y1", "Y2", "Y3", "Z"]] = np.random.default_rng(0).integers(0, 2, (len(noise), 4))
+    structure = learn_structure(noise, MODEL.limits)
+    edges = set(structure.edges())
+    assert ("gait", "Z") in edges and edges <= allowed_edges(STRUCTURE.measured, STRUCTURE.factors)
+
+
+def test_held_out_the_true_structure_scores_above_a_wrong_one(rows):
+    train, test = rows.iloc[:15000], rows.iloc[15000:]
+    wrong = NetworkStructure(measured=STRUCTURE.measured, factors=STRUCTURE.factors,
+                             parents={"Y1": ("X5", "X6"), "Y2": ("X1", "X2"), "Y3": ("X3", "X4"),
+                                      "Z": ("Y1", "Y2", "Y3", "gait")})
+    scores = {}
+    for name, structure in (("true", STRUCTURE), ("wrong", wrong)):
+        flat = {n: np.full((2,) * len(structure.parents_of(n)), 0.3) for n in (*structure.factors, structure.fall)}
+        start = type(MODEL).from_tables(structure, MODEL.limits, flat, cpt_source="test")  # two gaits: 2 states
+        fitted = SoftEvidenceEM(start, max_iterations=20).fit(train).model_
+        scores[name] = held_out_log_likelihood(fitted, test)
+    assert scores["true"] > scores["wrong"] + 0.05
+
+
+def test_a_reading_becomes_its_most_probable_state():
+    one = sampled_rows(5, seed=1).assign(X1=[0.0, 0.01, 0.02, 0.03, 1.0], gait="biped")
+    sigma = MODEL.limits.sigma("biped")[0]
+    assert most_probable_states(one, MODEL.limits)["X1"].tolist() == [int(x > 0.674 * sigma)
+                                                                      for x in (0.0, 0.01, 0.02, 0.03, 1.0)]
