@@ -1,0 +1,131 @@
+"""How well a Falling Risk model predicts falls on held-out episodes: ranking, calibration and warning time.
+
+:func:`classification_scores` gives the scores a rare-event classifier is
+judged by (ROC-AUC; average precision, since falls are rare; Brier score;
+log loss; the expected calibration error). :func:`lead_time` asks what a
+robot would get out of the risk: with an alarm threshold set so that it
+raises at most a given number of false alarms per minute of walking, how
+long before each fall the alarm comes.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+from sklearn.calibration import calibration_curve  # noqa: E402
+from sklearn.metrics import average_precision_score, brier_score_loss, log_loss, roc_auc_score  # noqa: E402
+
+#: Probabilities are clipped this far from 0 and 1 for the log loss.
+EPSILON = 1e-12
+
+
+def expected_calibration_error(y, p, n_bins: int = 10) -> float:
+    """Mean |observed fall rate - predicted risk| over equal-width risk bins, weighted by their rows.
+
+    Examples
+    --------
+    >>> expected_calibration_error([0, 0, 1, 1], [0.0, 0.0, 1.0, 1.0])
+    0.0
+    """
+    y, p = np.asarray(y, dtype=float), np.asarray(p, dtype=float)
+    bins = np.minimum((p * n_bins).astype(int), n_bins - 1)
+    error = 0.0
+    for b in np.unique(bins):
+        inside = bins == b
+        error += inside.sum() * abs(y[inside].mean() - p[inside].mean())
+    return float(error / len(y))
+
+
+def classification_scores(y, p) -> dict[str, float]:
+    """ROC-AUC, average precision, Brier score, log loss and expected calibration error of risks ``p``."""
+    y, p = np.asarray(y, dtype=int), np.asarray(p, dtype=float)
+    if not np.isfinite(p).all() or (p < 0).any() or (p > 1).any():
+        raise ValueError("p: risks must be finite probabilities in [0, 1]")
+    if len(np.unique(y)) != 2:
+        raise ValueError(f"y: needs both falls and non-falls, got only {np.unique(y).tolist()}")
+    return {"roc_auc": float(roc_auc_score(y, p)), "average_precision": float(average_precision_score(y, p)),
+            "brier": float(brier_score_loss(y, p)), "log_loss": float(log_loss(y, np.clip(p, EPSILON, 1 - EPSILON))),
+            "ece": expected_calibration_error(y, p)}
+
+
+def plot_calibration(curves: dict, path, n_bins: int = 10) -> None:
+    """Observed fall rate against predicted risk, one line per model: {name: (y, p)} -> PNG at ``path``."""
+    figure, axis = plt.subplots(figsize=(5, 5))
+    axis.plot([0, 1], [0, 1], color="grey", linestyle=":", label="perfectly calibrated")
+    for name, (y, p) in curves.items():
+        observed, predicted = calibration_curve(y, p, n_bins=n_bins, strategy="uniform")
+        axis.plot(predicted, observed, marker="o", label=name)
+    axis.set(xlabel="predicted risk", ylabel="observed fall rate", xlim=(0, 1), ylim=(0, 1))
+    axis.legend(loc="upper left", fontsize="small")
+    figure.tight_layout()
+    figure.savefig(path, dpi=120)
+    plt.close(figure)
+
+
+@dataclass(frozen=True)
+class LeadTime:
+    """Warning before falls at one alarm threshold."""
+
+    threshold: float  #: the alarm is on while the risk is at least this
+    false_alarms_per_min: float  #: alarms raised in walking that no fall followed, per minute of it
+    lead_times_s: np.ndarray  #: per fall: how long before it the alarm came (0 when it did not)
+
+    @property
+    def median_s(self) -> float:
+        return float(np.median(self.lead_times_s)) if len(self.lead_times_s) else math.nan
+
+
+def lead_time(rows: pd.DataFrame, fall_times_s: dict, false_alarms_per_min: float = 1.0,
+              window_s: float = 5.0, n_thresholds: int = 400) -> LeadTime:
+    """The lowest alarm threshold with at most ``false_alarms_per_min``, and the warning it gives.
+
+    Parameters
+    ----------
+    rows : pandas.DataFrame
+        ``episode``, ``time_s`` and ``risk`` of every held-out sample.
+    fall_times_s : dict
+        Episode -> time of its fall [s], for the episodes that fell.
+    window_s : float
+        An alarm raised within this long before a fall is a warning of it;
+        the alarm's first rise in that window sets the lead time. Any other
+        rise of the alarm is a false alarm.
+    n_thresholds : int
+        Thresholds tried: this many quantiles of the risks. The threshold
+        taken is the lowest from which on every higher one keeps to the
+        false-alarm rate (the rate need not fall steadily: a higher
+        threshold can split one alarm in two).
+    """
+    rows = rows.sort_values(["episode", "time_s"], kind="stable")
+    episode = rows["episode"].to_numpy()
+    time_s, risk = rows["time_s"].to_numpy(dtype=float), rows["risk"].to_numpy(dtype=float)
+    fall_s = rows["episode"].map(fall_times_s).to_numpy(dtype=float)  # NaN where the episode did not fall
+    warning = fall_s - time_s <= window_s  # False where NaN
+    start = np.r_[True, episode[1:] != episode[:-1]]
+    step_s = np.where(start, 0.0, np.diff(time_s, prepend=time_s[0]))
+    safe_min = float(step_s[~warning].sum()) / 60.0
+    falls = pd.Series(fall_times_s, dtype=float)
+    falls = falls[falls.index.isin(set(episode))]
+
+    def at(threshold: float) -> LeadTime:
+        alarm = risk >= threshold
+        rises = alarm & (start | ~np.r_[False, alarm[:-1]])
+        false = int((rises & ~warning).sum())
+        first = pd.Series(time_s[warning & alarm]).groupby(episode[warning & alarm]).first()
+        leads = (falls - first.reindex(falls.index)).fillna(0.0).to_numpy()
+        return LeadTime(float(threshold), false / safe_min if safe_min > 0 else math.nan, leads)
+
+    candidates = np.unique(np.r_[np.quantile(risk, np.linspace(0.0, 1.0, n_thresholds)), np.inf])
+    best = at(candidates[-1])
+    for threshold in candidates[-2::-1]:  # down from the top while the rate holds
+        result = at(threshold)
+        if not result.false_alarms_per_min <= false_alarms_per_min:
+            break
+        best = result
+    return best
