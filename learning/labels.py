@@ -16,6 +16,17 @@ Rows logged during a transition are dropped too: the locomotion layer
 neither estimates nor decides then (the paper's Section VI), so the model
 is never asked about them.
 
+The factors Y1..Y3 are labelled from the simulator's privileged ground
+truth (:func:`factor_labels`), each against the x_max of the row's gait:
+
+* Y1, internal model error: the true COG strays from the planned one (in
+  the frame of the feet as they stand) by more than x2_max, the tracking
+  the gait is built to hold;
+* Y2, posture: the true torso tilt is off the gait's posture by more than
+  x3_max, or the true COG is outside the support polygon;
+* Y3, environment beyond the gait's limits: the true step height ahead is
+  more than x6_max, the gait's clearance.
+
 Training, validation and test sets are split by episode, never by row:
 rows 20 ms apart in one episode are nearly the same, and a split by row
 would test the model on the episodes it learned from.
@@ -87,6 +98,31 @@ def fall_labels(log: pd.DataFrame, outcome: str, horizon_s: float) -> pd.DataFra
         z = np.zeros(len(log), dtype=np.int8)
     keep &= log["mode"].isin(ESTIMATING_MODES).to_numpy()
     return log.assign(Z=z)[keep].reset_index(drop=True)
+
+
+def factor_labels(rows: pd.DataFrame, limits) -> pd.DataFrame:
+    """``rows`` with Y1..Y3 (0/1) labelled from the privileged ground truth (see the module docstring).
+
+    ``rows`` needs ``gait``, ``cog_error_true_m``, ``tilt_error_true_rad``,
+    ``support_margin_m`` (NaN: no limb loaded, not counted as outside) and
+    ``step_height_ahead_true_m``; ``limits`` is a
+    :class:`falling_risk.limits.GaitLimits` with nodes X2, X3 and X6.
+    """
+    needed = ("gait", "cog_error_true_m", "tilt_error_true_rad", "support_margin_m", "step_height_ahead_true_m")
+    missing = [c for c in needed if c not in rows.columns]
+    if missing:
+        raise ValueError(f"rows: missing ground-truth column(s) {missing}")
+    unknown = sorted(set(rows["gait"]) - set(limits.gaits))
+    if unknown:
+        raise ValueError(f"gait: {unknown} not in the limits' gaits {list(limits.gaits)}")
+    x_max = {g: dict(zip(limits.nodes, values)) for g, values in limits.x_max.items()}
+    limit = {node: rows["gait"].map({g: table[node] for g, table in x_max.items()}) for node in ("X2", "X3", "X6")}
+    outside = rows["support_margin_m"] < 0  # False where NaN
+    return rows.assign(
+        Y1=(rows["cog_error_true_m"] > limit["X2"]).astype(np.int8),
+        Y2=((rows["tilt_error_true_rad"] > limit["X3"]) | outside).astype(np.int8),
+        Y3=(rows["step_height_ahead_true_m"].abs() > limit["X6"]).astype(np.int8),
+    )
 
 
 def split_by_episode(episodes, fractions=(0.6, 0.2, 0.2), seed: int = 0) -> dict:

@@ -35,7 +35,7 @@ from robot.ground_truth import step_height_ahead_m, support_margin_m
 from robot.laser import LaserRangeFinder, terrain_ahead
 from robot.measurements import SensorNoise, error_measurements, support_shift_m
 from robot.policy import DecisionPoint, SpeedSchedule
-from robot.sensors import ZmpFilter, limb_loads, limb_vertical_forces_n, torso_pitch_roll_rad
+from robot.sensors import ZmpFilter, limb_loads, limb_vertical_forces_n, torso_pitch_roll_rad, torso_tilt_rad
 from robot.simulation import Push, Simulation
 from robot.terrain import RoughGround, build_skeleton
 
@@ -166,8 +166,9 @@ def run_episode(config: EpisodeConfig, policy=None) -> Episode:
             x5, x6 = terrain_ahead(scan, [next_step_x])
             ahead = (float(x5[0]), float(x6[0]))
         loads = limb_loads(robot)
+        shift = support_shift_m(robot, reference.soles_m, loads)
         x = error_measurements(robot, zmp.zmp_m, reference.zmp_m, reference.cog_position_m, reference.torso_tilt_rad,
-                               config.noise, rng, support_shift_m(robot, reference.soles_m, loads))
+                               config.noise, rng, shift)
         if motion.mode == TRANSITION:
             errors = []  # the walker that takes over decides on its own samples
         else:
@@ -183,6 +184,8 @@ def run_episode(config: EpisodeConfig, policy=None) -> Episode:
             "zmp_ref_x_m": reference.zmp_m[0], "zmp_ref_y_m": reference.zmp_m[1],
             **{f"load_{name}_n": load for name, load in limb_vertical_forces_n(robot).items()},
             "support_margin_m": support_margin_m(robot, loads),
+            "cog_error_true_m": float(np.linalg.norm(cog[:2] - shift - reference.cog_position_m[:2])),
+            "tilt_error_true_rad": abs(torso_tilt_rad(robot) - reference.torso_tilt_rad),
             "terrain_left_m": float(terrain.height_at(soles["left"][0], soles["left"][1])),
             "terrain_right_m": float(terrain.height_at(soles["right"][0], soles["right"][1])),
             "step_height_ahead_true_m": step_height_ahead_m(terrain, next_step_x),

@@ -70,3 +70,25 @@ def test_splits_are_by_episode_in_the_fractions_and_repeatable():
     assert split_by_episode(range(3), fractions=(0.5, 0.5, 0.0)).keys() == {0, 1, 2}
     with pytest.raises(ValueError, match="fractions"):
         split_by_episode(range(5), fractions=(0.5, 0.4, 0.2))
+
+
+def test_factors_are_labelled_against_the_x_max_of_each_rows_gait():
+    from falling_risk import GaitLimits
+    from learning.labels import factor_labels
+    limits = GaitLimits.paper()
+    biped, quadruped = (dict(zip(limits.nodes, limits.x_max[g])) for g in ("biped", "quadruped"))
+    rows = pd.DataFrame({
+        "gait": ["biped", "quadruped", "biped", "biped", "quadruped"],
+        "cog_error_true_m": [biped["X2"] * 1.1, biped["X2"] * 1.1, 0.0, 0.0, 0.0],  # over the biped's, not the crawl's
+        "tilt_error_true_rad": [0.0, 0.0, biped["X3"] * 1.1, 0.0, 0.0],
+        "support_margin_m": [0.01, 0.01, 0.01, -0.01, np.nan],
+        "step_height_ahead_true_m": [0.0, quadruped["X6"] * 0.9, 0.0, 0.0, quadruped["X6"] * 1.1],
+    })
+    labelled = factor_labels(rows, limits)
+    assert labelled["Y1"].tolist() == [1, 0, 0, 0, 0]
+    assert labelled["Y2"].tolist() == [0, 0, 1, 1, 0]
+    assert labelled["Y3"].tolist() == [0, 0, 0, 0, 1]
+    with pytest.raises(ValueError, match="ground-truth"):
+        factor_labels(rows.drop(columns="support_margin_m"), limits)
+    with pytest.raises(ValueError, match="gait"):
+        factor_labels(rows.assign(gait="hopping"), limits)
