@@ -162,6 +162,10 @@ class CampaignConfig:
         """Read a campaign file; errors name the file and the key."""
         return load_toml(path, cls.from_dict, InvalidCampaignError)
 
+    def to_dict(self) -> dict:
+        """The config as nested tables, as a TOML file holds it (every default filled in)."""
+        return _nest(self.values)
+
     def updated(self, changes: Mapping) -> CampaignConfig:
         """This config with some dotted keys changed, checked again (for tests and benchmarks)."""
         return CampaignConfig.from_dict(_nest({**self.values, **changes}))

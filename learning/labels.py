@@ -112,16 +112,22 @@ def factor_labels(rows: pd.DataFrame, limits) -> pd.DataFrame:
     missing = [c for c in needed if c not in rows.columns]
     if missing:
         raise ValueError(f"rows: missing ground-truth column(s) {missing}")
-    unknown = sorted(set(rows["gait"]) - set(limits.gaits))
+    names = rows["gait"].astype(str)
+    unknown = sorted(set(names) - set(limits.gaits))
     if unknown:
         raise ValueError(f"gait: {unknown} not in the limits' gaits {list(limits.gaits)}")
-    x_max = {g: dict(zip(limits.nodes, values)) for g, values in limits.x_max.items()}
-    limit = {node: rows["gait"].map({g: table[node] for g, table in x_max.items()}) for node in ("X2", "X3", "X6")}
-    outside = rows["support_margin_m"] < 0  # False where NaN
+    gait = pd.Categorical(names, categories=list(limits.gaits))
+    x_max = limits.as_array()[gait.codes]  # (rows, measured nodes): each row's gait's x_max
+    limit = {node: x_max[:, list(limits.nodes).index(node)] for node in ("X2", "X3", "X6")}
+
+    def column(name):
+        return rows[name].to_numpy(dtype=float)
+
+    outside = column("support_margin_m") < 0  # False where NaN
     return rows.assign(
-        Y1=(rows["cog_error_true_m"] > limit["X2"]).astype(np.int8),
-        Y2=((rows["tilt_error_true_rad"] > limit["X3"]) | outside).astype(np.int8),
-        Y3=(rows["step_height_ahead_true_m"].abs() > limit["X6"]).astype(np.int8),
+        Y1=(column("cog_error_true_m") > limit["X2"]).astype(np.int8),
+        Y2=((column("tilt_error_true_rad") > limit["X3"]) | outside).astype(np.int8),
+        Y3=(np.abs(column("step_height_ahead_true_m")) > limit["X6"]).astype(np.int8),
     )
 
 

@@ -1,0 +1,42 @@
+"""The whole offline pipeline on a tiny campaign: episodes, labels, structure, CPTs, evaluation, model file."""
+
+import numpy as np
+import pytest
+
+from falling_risk import load_model
+from learning.conditions import CampaignConfig, load_campaign_config
+from learning.train import train
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+    out = tmp_path_factory.mktemp("trained")
+    return out, train("tiny_training", out, horizons_s=(1.0, 0.5), workers=2)
+
+
+def test_it_writes_the_model_its_report_and_the_config_it_came_from(trained):
+    out, report = trained
+    assert report["episodes"] == 12 and set(report["horizons"]) == {"1 s", "0.5 s"}
+    model = load_model(out / "model")
+    risk = model.risk([0.01, 0.005, 0.02, 0.05, 0.0, 0.0])
+    assert all(0.0 < s < 1.0 for s in risk.values())
+    assert CampaignConfig.from_toml(out / "campaign.toml").values == load_campaign_config("tiny_training").values
+    text = (out / "report.md").read_text()
+    for model_name in ("learned network", "hand-set", "logistic", "boosting", "threshold"):
+        assert model_name in text
+    assert (out / "calibration_H1.png").stat().st_size > 1000
+
+
+def test_every_horizon_is_scored_on_held_out_episodes_only(trained):
+    _, report = trained
+    for entry in report["horizons"].values():
+        assert entry["rows"]["test"] > 0 and entry["falls in test"] > 0
+        assert entry["chosen"] in ("Fig. 4", "learned")
+        scores = {row["model"]: row for row in entry["scores"]}
+        assert np.isfinite(scores["learned network"]["roc_auc"])
+
+
+def test_a_campaign_without_falls_is_refused_by_what_it_lacks(tmp_path):
+    quiet = load_campaign_config("tiny").updated({"episodes": 2, "duration_s": 0.5})
+    with pytest.raises(ValueError, match="must produce falls"):
+        train(quiet, tmp_path, horizons_s=(1.0,), workers=2)
