@@ -140,3 +140,17 @@ class GaitLimits:
     def as_array(self) -> np.ndarray:
         """x_max as an array of shape (n_gaits, n_measurements)."""
         return np.array([self.x_max[g] for g in self.gaits])
+
+    def x_max_of(self, gaits) -> np.ndarray:
+        """x_max of each row's gait: gait names (n_rows,) -> (n_rows, n_measurements).
+
+        Examples
+        --------
+        >>> GaitLimits.paper().x_max_of(["quadruped", "biped"])[:, 0].tolist()
+        [0.076, 0.05]
+        """
+        names, rows = np.unique(np.asarray(gaits).astype(str), return_inverse=True)
+        unknown = sorted(set(names.tolist()) - set(self.gaits))
+        if unknown:
+            raise InvalidModelError(f"gait: unknown gait(s) {unknown}; known gaits are {list(self.gaits)}")
+        return self.as_array()[np.array([self.gaits.index(n) for n in names], dtype=np.intp)[rows]]

@@ -136,7 +136,7 @@ class SoftEvidenceEM:
                                            f"got {labelled}")
         codes = encode_rows(rows, {node: states[node] for node in ("gait", "Z", *labelled)})
         gait = codes["gait"].astype(np.intp)
-        sigma = np.stack([self.limits.sigma(g) for g in gaits])[gait]
+        sigma = self.limits.as_array()[gait] / 2  # eq. 3, for each row's gait
         return {"p": probability_true(x, sigma), "gait": gait, "Z": codes["Z"].astype(np.intp),
                 "Y": {y: codes[y].astype(np.intp) for y in labelled}, "n_rows": len(rows)}
 

@@ -112,12 +112,7 @@ def factor_labels(rows: pd.DataFrame, limits) -> pd.DataFrame:
     missing = [c for c in needed if c not in rows.columns]
     if missing:
         raise ValueError(f"rows: missing ground-truth column(s) {missing}")
-    names = rows["gait"].astype(str)
-    unknown = sorted(set(names) - set(limits.gaits))
-    if unknown:
-        raise ValueError(f"gait: {unknown} not in the limits' gaits {list(limits.gaits)}")
-    gait = pd.Categorical(names, categories=list(limits.gaits))
-    x_max = limits.as_array()[gait.codes]  # (rows, measured nodes): each row's gait's x_max
+    x_max = limits.x_max_of(rows["gait"])  # (rows, measured nodes)
     limit = {node: x_max[:, list(limits.nodes).index(node)] for node in ("X2", "X3", "X6")}
 
     def column(name):

@@ -20,7 +20,6 @@ that model gives them.
 
 from __future__ import annotations
 
-import numpy as np
 import pandas as pd
 from pgmpy.causal_discovery import ExpertKnowledge, HillClimbSearch
 
@@ -33,9 +32,7 @@ from learning.em import SoftEvidenceEM
 
 def most_probable_states(rows: pd.DataFrame, limits: GaitLimits) -> pd.DataFrame:
     """``rows`` with each measured reading replaced by its most probable X state (0/1) under eq. 2."""
-    gaits = list(limits.gaits)
-    sigma = np.stack([limits.sigma(g) for g in gaits])[rows["gait"].map(gaits.index).to_numpy()]
-    p = probability_true(rows[list(limits.nodes)].to_numpy(dtype=float), sigma)
+    p = probability_true(rows[list(limits.nodes)].to_numpy(dtype=float), limits.x_max_of(rows["gait"]) / 2)
     return rows.assign(**{node: (p[:, i] > 0.5).astype(int) for i, node in enumerate(limits.nodes)})
 
 

@@ -103,8 +103,7 @@ class ThresholdRule:
 
     @staticmethod
     def _scaled(rows, model):
-        x_max = np.stack([model.limits.as_array()[list(model.gaits).index(g)] for g in rows["gait"]])
-        return np.abs(rows[list(model.structure.measured)].to_numpy(dtype=float)) / x_max
+        return np.abs(rows[list(model.structure.measured)].to_numpy(dtype=float)) / model.limits.x_max_of(rows["gait"])
 
 
 def fit_models(train: pd.DataFrame, start: FallingRiskModel, max_iterations: int = 50):
