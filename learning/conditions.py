@@ -15,17 +15,15 @@ way, when, for how long) and the sensor noise. A value in the file is
 
 :func:`episode_conditions` draws episode i's conditions from
 ``numpy.random.default_rng([seed, i, part])``, one generator per part
-(course, gait and speed, pushes, noise). So they are a pure function of the
+(course, gait and speed, pushes, noise, model errors). So they are a pure function of the
 config and i: any episode regenerates alone, whatever ran before it, and a
 change to one part's distribution leaves the other parts' draws as they were.
 
-Model errors (mass, COM offset, link lengths, servo gains) are not drawn:
-:func:`robot.episode.run_episode` builds its own robot with
-:func:`robot.body.build_robot`, which takes no body parameters, and the servo
-gain is the module constant ``robot.body_spec.SERVO_GAIN_1_S`` read in
-:meth:`robot.simulation.Simulation.step`. Drawing them needs an
-``EpisodeConfig`` field for body errors that ``run_episode`` passes to
-``build_robot`` and ``Simulation``.
+Model errors are drawn too (``[model]``, their own generator): every
+body's mass and inertia scaled, the torso's centre of mass moved forward and
+sideways, the servos' gain scaled (:class:`robot.body.BodyErrors`). The
+defaults are none, so a config without a ``[model]`` table draws what it
+drew before. Link lengths are not varied.
 """
 
 from __future__ import annotations
@@ -38,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from robot.body import build_robot
+from robot.body import BodyErrors, build_robot
 from robot.course import Course
 from robot.episode import EpisodeConfig
 from robot.gait.crawl import CrawlWalker
@@ -55,7 +53,7 @@ TERRAINS = ("flat", "rough", "bumps", "steps", "slope")
 #: Width [m] of the strip the rough boxes lie in (RoughGround's default).
 ROUGH_WIDTH_M = 1.0
 #: Index of each part's generator, the third number of its seed.
-_COURSE, _MOTION, _PUSHES, _NOISE = range(4)
+_COURSE, _MOTION, _PUSHES, _NOISE, _MODEL = range(5)
 
 # kind, default (None: required); kinds: text, seed (int >= 0), count (int >= 1), seconds (> 0),
 # range (a number or [low, high], >= 0), positive (a range > 0), signed (a range, any sign),
@@ -101,6 +99,10 @@ SCHEMA: dict[str, tuple[str, object]] = {
     "noise.tilt_rad": ("range", [0.001, 0.004]),
     "noise.rate_rad_s": ("range", [0.005, 0.02]),
     "noise.laser_m": ("range", [0.0, 0.005]),
+    "model.mass_scale": ("positive", 1.0),
+    "model.torso_com_x_m": ("signed", 0.0),
+    "model.torso_com_y_m": ("signed", 0.0),
+    "model.servo_gain_scale": ("positive", 1.0),
 }
 _CHOICES = {"course.terrain": TERRAINS, "gait": tuple(MAX_SPEED_MPS)}
 
@@ -315,12 +317,13 @@ class Conditions:
     noise: SensorNoise
     laser_noise_m: float
     duration_s: float
+    body_errors: BodyErrors = BodyErrors()
 
     def episode_config(self) -> EpisodeConfig:
         """The :class:`robot.episode.EpisodeConfig` to simulate."""
         return EpisodeConfig(course=self.course, gait=self.gait, speed_mps=self.speed, seed=self.seed,
                              duration_s=self.duration_s, noise=self.noise, laser_noise_m=self.laser_noise_m,
-                             pushes=self.pushes)
+                             pushes=self.pushes, body_errors=self.body_errors)
 
     def record(self) -> dict:
         """The conditions as plain, JSON-ready data, for the manifest."""
@@ -332,6 +335,7 @@ class Conditions:
             "speed_change_at_s": self.speed.at_s,
             "pushes": [{**asdict(p), "force_n": list(p.force_n)} for p in self.pushes],
             "noise": asdict(self.noise), "laser_noise_m": self.laser_noise_m,
+            "body_errors": {**asdict(self.body_errors), "torso_com_offset_m": list(self.body_errors.torso_com_offset_m)},
         }
 
 
@@ -412,5 +416,10 @@ def episode_conditions(config: CampaignConfig, episode: int) -> Conditions:
                            start_s=_uniform(rng, v["pushes.start_s"]), duration_s=_uniform(rng, v["pushes.duration_s"])))
     rng = _generator(config, episode, _NOISE)
     noise = SensorNoise(*(_uniform(rng, v[f"noise.{name}"]) for name in ("zmp_m", "cog_m", "tilt_rad", "rate_rad_s")))
+    laser_noise_m = _uniform(rng, v["noise.laser_m"])
+    rng = _generator(config, episode, _MODEL)
+    body_errors = BodyErrors(_uniform(rng, v["model.mass_scale"]),
+                             (_uniform(rng, v["model.torso_com_x_m"]), _uniform(rng, v["model.torso_com_y_m"]), 0.0),
+                             _uniform(rng, v["model.servo_gain_scale"]))
     return Conditions(episode, seed, gait, course, speed, tuple(sorted(pushes, key=lambda p: p.start_s)), noise,
-                      _uniform(rng, v["noise.laser_m"]), v["duration_s"])
+                      laser_noise_m, v["duration_s"], body_errors)

@@ -60,6 +60,44 @@ def _half(box: spec.Box) -> spec.Box:
     return spec.Box(box.size_m, box.mass_kg / 2)
 
 
+@dataclass(frozen=True)
+class BodyErrors:
+    """How the simulated body differs from the body the controllers assume: the model errors of a campaign.
+
+    The walkers, transitions and sensors compute with the nominal body
+    (:mod:`robot.body_spec`); applied to the simulated robot only
+    (:func:`apply_body_errors`), these make it heavier or lighter, move its
+    torso's centre of mass, and make its servos stiffer or softer, which
+    the controllers do not know. Link lengths are not varied: the analytic
+    leg and arm IK would then miss their targets by design, a different kind
+    of error.
+    """
+
+    mass_scale: float = 1.0  #: every body's mass and inertia times this
+    torso_com_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)  #: the torso's COM moved by this, in its frame
+    servo_gain_scale: float = 1.0  #: the velocity servos' position gain times this
+
+    def __post_init__(self):
+        for name in ("mass_scale", "servo_gain_scale"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and np.isfinite(value) and value > 0):
+                raise ValueError(f"{name}: must be positive and finite, got {value!r}")
+        offset = np.asarray(self.torso_com_offset_m, dtype=float)
+        if offset.shape != (3,) or not np.isfinite(offset).all() or np.abs(offset).max() > 0.1:
+            raise ValueError(f"torso_com_offset_m: three finite values within 0.1 m, got {self.torso_com_offset_m!r}")
+
+
+def apply_body_errors(robot: "Robot", errors: BodyErrors) -> None:
+    """Give the simulated ``robot`` the ``errors`` (the servo gain is the simulation's: see ``Simulation``)."""
+    skeleton = robot.skeleton
+    for i in range(skeleton.getNumBodyNodes()):
+        body = skeleton.getBodyNode(i)
+        moment = np.asarray(body.getInertia().getMoment()) * errors.mass_scale
+        body.setMass(body.getMass() * errors.mass_scale)
+        body.setMomentOfInertia(moment[0, 0], moment[1, 1], moment[2, 2], moment[0, 1], moment[0, 2], moment[1, 2])
+    robot.torso.setLocalCOM(robot.torso.getLocalCOM() + np.asarray(errors.torso_com_offset_m, dtype=float))
+
+
 @dataclass
 class Robot:
     """The skeleton and the handles the controller and sensors need."""

@@ -28,6 +28,8 @@ from typing import Callable
 import numpy as np
 import pandas as pd
 
+from robot.body import BodyErrors, apply_body_errors
+from robot.body_spec import SERVO_GAIN_1_S
 from robot.course import Course, load_course
 from robot.falls import FallDetector
 from robot.gait.switcher import TRANSITION, WALKERS, WALKING, GaitSwitcher
@@ -56,6 +58,8 @@ class EpisodeConfig:
     for its next step. ``transition_s`` is how long a change of gait takes
     (Table I's T_trans). The seed drives the sensor noise and reseeds every
     rough segment of the course, so the same seed gives the same episode.
+    ``body_errors`` make the simulated body differ from the one the
+    controllers assume (:class:`robot.body.BodyErrors`).
     """
 
     course: str | Course = "flat"
@@ -70,6 +74,7 @@ class EpisodeConfig:
     noise: SensorNoise = field(default_factory=SensorNoise)
     laser_noise_m: float = 0.0
     pushes: tuple[Push, ...] = ()
+    body_errors: BodyErrors = field(default_factory=BodyErrors)  #: how the simulated body differs from the model
     transition_s: float = 12.0
 
     def __post_init__(self):
@@ -124,7 +129,9 @@ def run_episode(config: EpisodeConfig, policy=None) -> Episode:
     policy = policy or SpeedSchedule(config.gait, config.speed_mps)
     terrain = course.terrain()
     ground = build_skeleton(terrain)
-    sim = Simulation([ground], time_step_s=config.time_step_s)
+    sim = Simulation([ground], time_step_s=config.time_step_s,
+                     servo_gain_1_s=SERVO_GAIN_1_S * config.body_errors.servo_gain_scale)
+    apply_body_errors(sim.robot, config.body_errors)
     sim.pushes = list(config.pushes)
     robot = sim.robot
     motion = GaitSwitcher(robot, config.gait, transition_s=config.transition_s)

@@ -65,10 +65,15 @@ class Simulation:
         Static skeletons of the ground (see :mod:`robot.terrain`).
     time_step_s : float
         Physics step; 1 ms by default.
+    servo_gain_1_s : float
+        The velocity servos' position gain (the body's nominal one by
+        default; a campaign varies it as a model error).
     """
 
-    def __init__(self, terrain, time_step_s: float = 0.001, robot: Robot | None = None):
+    def __init__(self, terrain, time_step_s: float = 0.001, robot: Robot | None = None,
+                 servo_gain_1_s: float = spec.SERVO_GAIN_1_S):
         self.robot = robot or build_robot()
+        self.servo_gain_1_s = float(servo_gain_1_s)
         self.world = dart.simulation.World()
         self.world.setGravity(np.array([0.0, 0.0, -GRAVITY_MPS2]))
         self.world.setTimeStep(time_step_s)
@@ -115,7 +120,7 @@ class Simulation:
         joint speed limits; the torque to reach it is limited by the joint.
         """
         q = self.robot.skeleton.getPositions()[self._actuated]
-        rate = spec.SERVO_GAIN_1_S * (joint_targets_rad - q)
+        rate = self.servo_gain_1_s * (joint_targets_rad - q)
         if joint_rates_rad_s is not None:
             rate += joint_rates_rad_s
         self._commands[self._actuated] = np.clip(rate, -self._speed_limits, self._speed_limits)

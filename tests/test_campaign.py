@@ -10,6 +10,7 @@ import time
 from concurrent.futures import Executor, Future
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -218,3 +219,22 @@ class _InProcess(Executor):
         future = Future()
         future.set_result(function(*args))
         return future
+
+
+def test_model_errors_are_drawn_into_the_simulated_body_only():
+    from robot.body import BodyErrors, apply_body_errors, build_robot
+    config = load_campaign_config("default")
+    errors = [episode_conditions(config, i).body_errors for i in range(20)]
+    assert all(0.9 <= e.mass_scale <= 1.1 and 0.7 <= e.servo_gain_scale <= 1.3 for e in errors)
+    assert len({e.mass_scale for e in errors}) == 20  # drawn, and per episode
+    assert episode_conditions(config, 3).body_errors == episode_conditions(config, 3).body_errors
+    assert episode_conditions(load_campaign_config("tiny"), 0).body_errors == BodyErrors()  # no [model]: none
+    robot = build_robot()
+    nominal_mass, nominal_com = robot.skeleton.getMass(), robot.torso.getLocalCOM().copy()
+    apply_body_errors(robot, BodyErrors(mass_scale=1.1, torso_com_offset_m=(0.02, 0.0, 0.0)))
+    assert robot.skeleton.getMass() == pytest.approx(1.1 * nominal_mass)
+    assert np.allclose(robot.torso.getLocalCOM(), nominal_com + [0.02, 0.0, 0.0])
+    with pytest.raises(ValueError, match="mass_scale"):
+        BodyErrors(mass_scale=0.0)
+    with pytest.raises(ValueError, match="torso_com_offset_m"):
+        BodyErrors(torso_com_offset_m=(0.5, 0.0, 0.0))
