@@ -86,6 +86,7 @@ class SoftEvidenceEM:
         self._estimator = CPTEstimator(self.structure, self.limits.gaits, prior=prior,
                                        equivalent_sample_size=equivalent_sample_size, pseudo_counts=pseudo_counts)
         self._fitted = (*self.structure.factors, self.structure.fall)
+        self._groups = self._blocks()  # fixed by the structure: found once, used in every E-step block
 
     def fit(self, rows: pd.DataFrame) -> SoftEvidenceEM:
         """Run EM on ``rows``: the measured nodes' raw readings, ``gait``, Z, and optionally every factor.
@@ -175,7 +176,7 @@ class SoftEvidenceEM:
         y_config = _configurations(len(factors))  # the factors' joint states, in factor order
         weight = np.ones((n, len(y_config)))
         groups = []
-        for block, xs in self._blocks():
+        for block, xs in self._groups:
             u_config, b_config = _configurations(len(xs)), _configurations(len(block))
             prior = np.ones((n, len(u_config)))
             for i, node in enumerate(xs):
