@@ -6,6 +6,7 @@
 ('biped', 'quadruped')
 """
 
+from falling_risk.bundled import default_model
 from falling_risk.compiled import CompiledEvaluator
 from falling_risk.errors import InvalidMeasurementError, InvalidModelError
 from falling_risk.handset import paper_model
@@ -21,6 +22,7 @@ __all__ = [
     "InvalidMeasurementError",
     "InvalidModelError",
     "Measurement",
+    "default_model",
     "NetworkStructure",
     "load_model",
     "paper_model",

@@ -16,12 +16,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from falling_risk.bundled import DEFAULT_MODEL
 from falling_risk.errors import InvalidMeasurementError
 from falling_risk.model import FallingRiskModel
 from falling_risk.persistence import load_model
 
 ROOT = Path(__file__).resolve().parent.parent
-DEFAULT_MODEL = ROOT / "data" / "models" / "paper_handset"
 DEFAULT_MEASUREMENTS = ROOT / "data" / "measurements" / "demo_walk.csv"
 
 

@@ -37,6 +37,11 @@ from learning.structure import held_out_log_likelihood, learn_structure, most_pr
 from learning.training import compare, fit_models, training_table
 
 
+#: Horizons H of the label Z [s]. The model written is fitted for the first: 5 s of warning is what the
+#: locomotion layer needs (docs/learning.md, "The shipped model"); 1 s and 0.5 s are scored for the report.
+HORIZONS_S = (5.0, 1.0, 0.5)
+
+
 def episodes_of(out_dir) -> list:
     """(episode, log, outcome) of every finished, not diverged episode of a campaign directory."""
     outcomes = load_manifest(out_dir)["outcome"]
@@ -51,7 +56,7 @@ def _start_model(structure, train: pd.DataFrame, hand_set: FallingRiskModel) -> 
     return CPTEstimator(structure, hand_set.gaits).fit(complete).to_model(hand_set.limits)
 
 
-def train(config, out_dir, horizons_s=(1.0, 0.5), workers: int | None = None, split_seed: int = 0) -> dict:
+def train(config, out_dir, horizons_s=HORIZONS_S, workers: int | None = None, split_seed: int = 0) -> dict:
     """Run the pipeline (see the module docstring); returns what the report says, as plain data."""
     out = Path(out_dir)
     config = config if isinstance(config, CampaignConfig) else load_campaign_config(config)
@@ -77,6 +82,7 @@ def train(config, out_dir, horizons_s=(1.0, 0.5), workers: int | None = None, sp
             candidates[name] = (model, models, held_out_log_likelihood(model, validation))
         best = max(candidates, key=lambda name: candidates[name][2])
         model, models, _ = candidates[best]
+        model.cpt_source = f"learned from campaign {config.name!r}: Z = a fall within {horizon_s:g} s"
         entry = {"rows": {"train": len(train_rows), "validation": len(validation), "test": len(test)},
                  "falls in test": int(sum(e in fall_times_s for e in test["episode"].unique())),
                  "structure": {name: dict(c[0].structure.parents) for name, c in candidates.items()},
@@ -124,7 +130,8 @@ def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("config", help="campaign TOML path, or a bundled campaign's name (tiny, default)")
     parser.add_argument("--out", required=True, help="output directory (its episodes/ resumes)")
-    parser.add_argument("--horizons", type=float, nargs="+", default=[1.0, 0.5], help="H of the label Z [s]")
+    parser.add_argument("--horizons", type=float, nargs="+", default=list(HORIZONS_S),
+                        help="H of the label Z [s]; the model written is fitted for the first")
     parser.add_argument("--workers", type=int, default=None)
     args = parser.parse_args(argv)
     report = train(args.config, args.out, tuple(args.horizons), args.workers)

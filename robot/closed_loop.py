@@ -21,12 +21,16 @@ from pathlib import Path
 import numpy as np
 
 from falling_risk import FallingRiskModel
-from falling_risk.demo import DEFAULT_MODEL
+from falling_risk.bundled import HANDSET_MODEL
 from robot.episode import Episode, EpisodeConfig, run_episode, save_panels
 from robot.gait.switcher import WALKERS
 from robot.locomotion.forecast import FallingRiskForecast
 from robot.locomotion.parameters import LocomotionParameters
 from robot.policy import LocomotionPolicy
+
+#: The course runs' default model: the hand-set one. With Table I's D = 1/2, the learned default model's
+#: calibrated risk crosses D less than a second before a fall on the cushions (docs/closed_loop.md).
+COURSE_MODEL = HANDSET_MODEL
 
 #: --strategy -> (gait selection, speed adjustment); "fixed" runs neither.
 STRATEGIES = {"both": (True, True), "selection": (True, False), "speed": (False, True), "fixed": (False, False)}
@@ -44,8 +48,8 @@ def locomotion_policy(model: FallingRiskModel, strategy: str = "both", params: L
 
 def run_course(course: str = "paper_experiment", model: FallingRiskModel | None = None, strategy: str = "both",
                params: LocomotionParameters | None = None, seed: int = 0, duration_s: float = 400.0) -> Episode:
-    """One closed-loop run of ``course``; the default model is the bundled one."""
-    model = model or FallingRiskModel.load(DEFAULT_MODEL)
+    """One closed-loop run of ``course``; by default with the hand-set model and Table I's parameters."""
+    model = model or FallingRiskModel.load(COURSE_MODEL)
     params = params or LocomotionParameters()
     policy = locomotion_policy(model, strategy, params)
     config = EpisodeConfig(course=course, gait="biped", speed_mps=params.initial_speed_mps["biped"], seed=seed,
@@ -90,14 +94,17 @@ def plot_fig10(episode: Episode, model: FallingRiskModel, path) -> None:
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--course", default="paper_experiment", help="bundled course name or TOML path")
-    parser.add_argument("--model", default=str(DEFAULT_MODEL), help="Falling Risk model (path without suffix)")
+    parser.add_argument("--model", default=str(COURSE_MODEL), help="Falling Risk model (path without suffix)")
+    parser.add_argument("--params", help="locomotion parameters (TOML, keys of LocomotionParameters); "
+                                         "default: Table I")
     parser.add_argument("--strategy", default="both", choices=sorted(STRATEGIES))
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--duration", type=float, default=400.0, help="[s]")
     parser.add_argument("--out", default="out/paper_course")
     args = parser.parse_args(argv)
     model = FallingRiskModel.load(args.model)
-    episode = run_course(args.course, model, args.strategy, seed=args.seed, duration_s=args.duration)
+    params = LocomotionParameters.from_toml(args.params) if args.params else None
+    episode = run_course(args.course, model, args.strategy, params, seed=args.seed, duration_s=args.duration)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     episode.log.to_parquet(out / "log.parquet", index=False)

@@ -1,19 +1,35 @@
 """The bundled model and measurement sequence, and the main job that uses them."""
 
 import importlib.util
+import re
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from falling_risk import InvalidMeasurementError, load_model, paper_model
-from falling_risk.demo import DEFAULT_MEASUREMENTS, DEFAULT_MODEL, load_measurements, run
+from falling_risk import InvalidMeasurementError, default_model, load_model, paper_model
+from falling_risk.bundled import DEFAULT_MODEL, HANDSET_MODEL
+from falling_risk.demo import DEFAULT_MEASUREMENTS, load_measurements, run
+from learning.conditions import CampaignConfig, load_campaign_config
 
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def test_bundled_model_is_the_handset_paper_model():
-    bundled, built = load_model(DEFAULT_MODEL), paper_model()
+def test_default_model_is_learned_from_the_bundled_default_campaign_with_its_report():
+    model, folder = default_model(), DEFAULT_MODEL.parent
+    assert model.cpt_source.startswith("learned from campaign 'default': Z = a fall within")
+    assert CampaignConfig.from_toml(folder / "campaign.toml").values == load_campaign_config("default").values
+    assert model.limits == paper_model().limits and model.gaits == paper_model().gaits
+    report = (folder / "report.md").read_text()
+    pictures = re.findall(r"\]\((calibration_H[0-9.]+\.png)\)", report)
+    assert pictures
+    for picture in pictures:
+        assert (folder / picture).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "learned network" in report and "hand-set" in report
+
+
+def test_bundled_handset_model_is_the_paper_model():
+    bundled, built = load_model(HANDSET_MODEL), paper_model()
     assert bundled.cpt_source == "hand-set"
     assert bundled.limits == built.limits
     assert bundled.factor_meanings == built.factor_meanings
@@ -38,8 +54,8 @@ def test_demo_writes_a_plot_and_a_summary(tmp_path):
     assert "sensor dropouts: 10 samples (X6)" in summary
 
 
-def test_steps_ahead_in_the_demo_sequence_raise_the_biped_risk():
-    model = load_model(DEFAULT_MODEL)
+def test_steps_ahead_in_the_demo_sequence_raise_the_handset_biped_risk():
+    model = load_model(HANDSET_MODEL)
     time_s, x = load_measurements(DEFAULT_MEASUREMENTS, 6)
     s = model.risk_batch(x, on_missing="worst_case")
     flat, steps = (time_s < 5), (time_s >= 13) & (time_s < 16)

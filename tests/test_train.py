@@ -18,6 +18,7 @@ def test_it_writes_the_model_its_report_and_the_config_it_came_from(trained):
     out, report = trained
     assert report["episodes"] == 12 and set(report["horizons"]) == {"1 s", "0.5 s"}
     model = load_model(out / "model")
+    assert model.cpt_source == "learned from campaign 'tiny_training': Z = a fall within 1 s"
     risk = model.risk([0.01, 0.005, 0.02, 0.05, 0.0, 0.0])
     assert all(0.0 < s < 1.0 for s in risk.values())
     assert CampaignConfig.from_toml(out / "campaign.toml").values == load_campaign_config("tiny_training").values
