@@ -141,6 +141,20 @@ class GaitLimits:
         """x_max as an array of shape (n_gaits, n_measurements)."""
         return np.array([self.x_max[g] for g in self.gaits])
 
+    def gait_index(self, gaits) -> np.ndarray:
+        """The index of each row's gait in ``self.gaits``; an unknown gait is named.
+
+        Examples
+        --------
+        >>> GaitLimits.paper().gait_index(["quadruped", "biped", "quadruped"]).tolist()
+        [1, 0, 1]
+        """
+        names, rows = np.unique(np.asarray(gaits).astype(str), return_inverse=True)
+        unknown = sorted(set(names.tolist()) - set(self.gaits))
+        if unknown:
+            raise InvalidModelError(f"gait: unknown gait(s) {unknown}; known gaits are {list(self.gaits)}")
+        return np.array([self.gaits.index(n) for n in names], dtype=np.intp)[rows]
+
     def x_max_of(self, gaits) -> np.ndarray:
         """x_max of each row's gait: gait names (n_rows,) -> (n_rows, n_measurements).
 
@@ -149,8 +163,4 @@ class GaitLimits:
         >>> GaitLimits.paper().x_max_of(["quadruped", "biped"])[:, 0].tolist()
         [0.076, 0.05]
         """
-        names, rows = np.unique(np.asarray(gaits).astype(str), return_inverse=True)
-        unknown = sorted(set(names.tolist()) - set(self.gaits))
-        if unknown:
-            raise InvalidModelError(f"gait: unknown gait(s) {unknown}; known gaits are {list(self.gaits)}")
-        return self.as_array()[np.array([self.gaits.index(n) for n in names], dtype=np.intp)[rows]]
+        return self.as_array()[self.gait_index(gaits)]

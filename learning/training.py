@@ -78,7 +78,8 @@ def _features(rows: pd.DataFrame, model: FallingRiskModel) -> np.ndarray:
 
 
 def _risk(model: FallingRiskModel, rows: pd.DataFrame) -> np.ndarray:
-    gait = rows["gait"].map(list(model.gaits).index).to_numpy()
+    """S of each row's own gait."""
+    gait = model.limits.gait_index(rows["gait"])
     return model.risk_batch(rows[list(model.structure.measured)].to_numpy(dtype=float))[np.arange(len(rows)), gait]
 
 

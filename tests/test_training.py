@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from falling_risk import paper_model
+from falling_risk import InvalidModelError, paper_model
 from learning.em import SoftEvidenceEM
 from learning.structure import held_out_log_likelihood
 from learning.training import compare, fit_models, training_table
@@ -43,3 +43,12 @@ def test_models_fitted_on_some_episodes_are_compared_on_others(table):
     assert list(scores.index) == ["learned network", "hand-set", "logistic", "boosting", "threshold"]
     assert scores[["roc_auc", "average_precision", "brier", "log_loss", "ece"]].notna().all().all()
     assert scores["roc_auc"].between(0, 1).all()
+
+
+def test_rows_of_a_gait_the_model_lacks_are_named(table):
+    rows, fall_times_s = table
+    train = rows[rows["episode"].isin([0, 1, 3, 4])]
+    _, models = fit_models(train, MODEL, max_iterations=2)
+    crawling = rows[rows["episode"].isin([2, 5])].assign(gait="crawl")
+    with pytest.raises(InvalidModelError, match=r"unknown gait\(s\) \['crawl'\]"):
+        models["hand-set"](crawling)
