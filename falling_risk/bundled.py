@@ -27,5 +27,5 @@ HANDSET_MODEL = MODELS_DIR / "paper_handset"
 
 
 def default_model() -> FallingRiskModel:
-    """The shipped model learned in simulation: the default of the demo and the course runs."""
+    """The shipped model learned in simulation: the default of the demo and of ``falling_risk`` users."""
     return load_model(DEFAULT_MODEL)
