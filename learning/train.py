@@ -78,7 +78,7 @@ def train(config, out_dir, horizons_s=HORIZONS_S, workers: int | None = None, sp
         learned_structure = learn_structure(train_rows, hand_set.limits)
         candidates = {}  # name -> (model, predictors, validation log-likelihood)
         for name, structure in (("Fig. 4", hand_set.structure), ("learned", learned_structure)):
-            model, models = fit_models(train_rows, _start_model(structure, train_rows, hand_set))
+            model, models = fit_models(train_rows, _start_model(structure, train_rows, hand_set), hand_set)
             candidates[name] = (model, models, held_out_log_likelihood(model, validation))
         best = max(candidates, key=lambda name: candidates[name][2])
         model, models, _ = candidates[best]

@@ -107,11 +107,12 @@ class ThresholdRule:
         return np.abs(rows[list(model.structure.measured)].to_numpy(dtype=float)) / model.limits.x_max_of(rows["gait"])
 
 
-def fit_models(train: pd.DataFrame, start: FallingRiskModel, max_iterations: int = 50):
+def fit_models(train: pd.DataFrame, start: FallingRiskModel, hand_set: FallingRiskModel, max_iterations: int = 50):
     """The learned network (EM with labelled factors, from ``start``) and the baselines, fitted on ``train``.
 
-    Returns the learned model, and name -> a function of rows that gives their risks (the learned
-    network's included).
+    ``hand_set`` is the hand-set baseline; ``start`` may have another structure (a learned one) and
+    CPTs counted from the data, so it is no baseline. Returns the learned model, and name -> a
+    function of rows that gives their risks (the learned network's included).
     """
     learned = SoftEvidenceEM(start, max_iterations=max_iterations).fit(train).model_
     features, z = _features(train, start), train["Z"].to_numpy()
@@ -120,7 +121,7 @@ def fit_models(train: pd.DataFrame, start: FallingRiskModel, max_iterations: int
     rule = ThresholdRule().fit(train, start)
     return learned, {
         "learned network": lambda rows: _risk(learned, rows),
-        "hand-set": lambda rows: _risk(start, rows),
+        "hand-set": lambda rows: _risk(hand_set, rows),
         "logistic": lambda rows: logistic.predict_proba(_features(rows, start))[:, 1],
         "boosting": lambda rows: boosting.predict_proba(_features(rows, start))[:, 1],
         "threshold": lambda rows: rule.risk(rows, start),

@@ -5,7 +5,8 @@ import pytest
 
 from falling_risk import InvalidModelError, paper_model
 from learning.em import SoftEvidenceEM
-from learning.structure import held_out_log_likelihood
+from learning.parameters import CPTEstimator
+from learning.structure import held_out_log_likelihood, most_probable_states
 from learning.training import compare, fit_models, training_table
 from robot.episode import EpisodeConfig, run_episode
 
@@ -37,7 +38,7 @@ def test_the_table_holds_labelled_rows_of_every_episode_in_node_names(table):
 def test_models_fitted_on_some_episodes_are_compared_on_others(table):
     rows, fall_times_s = table
     train, test = rows[rows["episode"].isin([0, 1, 3, 4])], rows[rows["episode"].isin([2, 5])]
-    learned, models = fit_models(train, MODEL, max_iterations=20)
+    learned, models = fit_models(train, MODEL, MODEL, max_iterations=20)
     assert held_out_log_likelihood(learned, train) > held_out_log_likelihood(MODEL, train)  # EM fitted the rows
     scores = compare(models, test, {e: t for e, t in fall_times_s.items() if e in (2, 5)})
     assert list(scores.index) == ["learned network", "hand-set", "logistic", "boosting", "threshold"]
@@ -48,7 +49,18 @@ def test_models_fitted_on_some_episodes_are_compared_on_others(table):
 def test_rows_of_a_gait_the_model_lacks_are_named(table):
     rows, fall_times_s = table
     train = rows[rows["episode"].isin([0, 1, 3, 4])]
-    _, models = fit_models(train, MODEL, max_iterations=2)
+    _, models = fit_models(train, MODEL, MODEL, max_iterations=2)
     crawling = rows[rows["episode"].isin([2, 5])].assign(gait="crawl")
     with pytest.raises(InvalidModelError, match=r"unknown gait\(s\) \['crawl'\]"):
         models["hand-set"](crawling)
+
+
+def test_the_hand_set_baseline_is_the_hand_set_model_whatever_the_start(table):
+    rows, _ = table
+    train, test = rows[rows["episode"].isin([0, 1, 3, 4])], rows[rows["episode"].isin([2, 5])]
+    start = CPTEstimator(MODEL.structure, MODEL.gaits).fit(most_probable_states(train, MODEL.limits)).to_model(
+        MODEL.limits)
+    _, models = fit_models(train, start, MODEL, max_iterations=2)
+    np.testing.assert_array_equal(models["hand-set"](test), MODEL.risk_batch(
+        test[list(MODEL.structure.measured)].to_numpy())[np.arange(len(test)), MODEL.limits.gait_index(test["gait"])])
+    assert not np.allclose(models["hand-set"](test), models["learned network"](test))
