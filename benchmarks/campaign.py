@@ -29,7 +29,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from learning.campaign import run_campaign
-from learning.conditions import load_campaign_config
+from learning.campaign.conditions import load_campaign_config
 
 EPISODES = 24
 DURATION_S = 3.0

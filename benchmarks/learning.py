@@ -3,7 +3,7 @@
 Draws 1,000,000 complete rows (seeded) from the paper's model (Fig. 4,
 hand-set CPTs) with pgmpy's own sampler, as a training table would hold
 them: X1..X6, Y1..Y3 and Z as 0/1 integers, the gait as a categorical.
-Times ``learning.parameters.CPTEstimator.fit`` and pgmpy's
+Times ``learning.cpt.CPTEstimator.fit`` and pgmpy's
 ``DiscreteBayesianEstimator.fit`` with the same BDeu prior (equivalent
 sample size 5, pgmpy's default) on them, checks that every CPT agrees, and
 adds two figures for other inputs: the gait as plain strings, and one
@@ -28,7 +28,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from falling_risk import paper_model
 from falling_risk.network import conditional_true, node_states
-from learning.parameters import CPTEstimator
+from learning.cpt import CPTEstimator
 
 ROWS = 1_000_000
 SEED = 0
@@ -56,7 +56,7 @@ def main():
     model = paper_model()
     structure, gaits = model.structure, model.gaits
     rows = training_rows(model, ROWS, SEED)
-    estimator = CPTEstimator(structure, gaits, prior="bdeu", equivalent_sample_size=EQUIVALENT_SAMPLE_SIZE)
+    estimator = CPTEstimator(structure, model.limits, prior="bdeu", equivalent_sample_size=EQUIVALENT_SAMPLE_SIZE)
 
     estimator.fit(rows.iloc[:10_000])  # warm up
     fit_s = per_call_s(lambda: estimator.fit(rows), 1, 7)

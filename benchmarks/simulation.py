@@ -18,11 +18,11 @@ import time
 
 import numpy as np
 
-from robot.body import standing_positions
-from robot.course import load_course
 from robot.episode import EpisodeConfig, run_episode
-from robot.simulation import Simulation
-from robot.terrain import build_skeleton
+from robot.sim.body import standing_positions
+from robot.sim.course import load_course
+from robot.sim.terrain import build_skeleton
+from robot.sim.world import Simulation
 
 SIMULATED_S = 20.0
 

@@ -77,22 +77,6 @@ def _factor_index(terms: list[tuple[int, ...]], pad: int) -> np.ndarray:
     return np.array([(*t, *(pad,) * (depth - len(t))) for t in terms], dtype=np.intp)
 
 
-def _blocks(structure: NetworkStructure, x_parents: dict[str, tuple[str, ...]]):
-    """Group the factors into blocks that share no X parent: [(X nodes, factors)]."""
-    blocks: list[tuple[set, list]] = []
-    for y in structure.factors:
-        xs, ys = set(x_parents[y]), [y]
-        for block in [b for b in blocks if xs & b[0]]:
-            blocks.remove(block)
-            xs |= block[0]
-            ys = [*block[1], *ys]
-        blocks.append((xs, ys))
-    return [
-        (tuple(x for x in structure.measured if x in xs), tuple(f for f in structure.factors if f in ys))
-        for xs, ys in blocks
-    ]
-
-
 def _moment_coefficients(blocks, p_true, measured: tuple[str, ...], n_gaits: int):
     """Coefficients turning X monomials into every block's moments (eq. 5, per block).
 
@@ -175,7 +159,7 @@ class CompiledEvaluator:
             )
             p_true[node] = (others, table)
 
-        blocks = _blocks(structure, {y: p_true[y][0] for y in structure.factors})
+        blocks = [(xs, ys) for ys, xs in structure.factor_blocks()]  # (X nodes, factors) of each block
         self._moment_coefficients, monomials, segments = _moment_coefficients(
             blocks, p_true, structure.measured, n_gaits
         )
@@ -199,7 +183,19 @@ class CompiledEvaluator:
         self._workspaces = threading.local()
 
     def probabilities(self, x: np.ndarray) -> np.ndarray:
-        """Eq. 2-3 for every gait: Pr(X = 1), (n_rows, n_measured) -> (n_rows, n_gaits, n_measured)."""
+        """Eq. 2-3 for every gait: Pr(X = 1), (n_rows, n_measured) -> (n_rows, n_gaits, n_measured).
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            Finite readings x1..x6 in their units (m, m, rad, rad/s, rad, m), shape (n_rows, n_measured);
+            one row may be given as a 1-D array.
+
+        Returns
+        -------
+        numpy.ndarray
+            Pr(X_j = 1), shape (n_rows, n_gaits, n_measured).
+        """
         x = np.asarray(x, dtype=float).reshape(-1, self.n_measured)
         work = self._workspace(len(x))
         self._probabilities(x, work)
@@ -212,6 +208,19 @@ class CompiledEvaluator:
         ``threads`` threads (default: the cores this process may use); numpy
         releases the GIL in each step. Chunk boundaries do not depend on the
         thread count, so neither does the result.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            Finite readings x1..x6 in their units (m, m, rad, rad/s, rad, m), shape (n_rows, n_measured);
+            one row may be given as a 1-D array.
+        threads : int, optional
+            Threads for a batch of more than :data:`CHUNK_ROWS` rows; None uses every core this process may use.
+
+        Returns
+        -------
+        numpy.ndarray
+            S(a), shape (n_rows, n_gaits), in the gait order of the limits.
         """
         x = np.asarray(x, dtype=float).reshape(-1, self.n_measured)
         if len(x) <= CHUNK_ROWS:
@@ -227,19 +236,64 @@ class CompiledEvaluator:
         return out
 
     def risk_from_probabilities(self, p: np.ndarray) -> np.ndarray:
-        """S(a) from Pr(X = 1): (n_rows, n_gaits, n_measured) -> (n_rows, n_gaits)."""
-        p = np.asarray(p, dtype=float)
-        work = self._workspace(len(p))
-        work.p_measured[...] = np.moveaxis(p, 0, -1)
-        self._moments(work)
-        return self._risk(work).T.copy()
+        """S(a) from given Pr(X = 1) instead of readings (eq. 4-5 without eq. 2).
+
+        Parameters
+        ----------
+        p : numpy.ndarray
+            Pr(X_j = 1), shape (n_rows, n_gaits, n_measured).
+
+        Returns
+        -------
+        numpy.ndarray
+            S(a), shape (n_rows, n_gaits).
+        """
+        return self._risk(self._moments_from(p)).T.copy()
 
     def factor_probabilities(self, x: np.ndarray) -> np.ndarray:
-        """Pr(Y_i = 1) per gait: (n_rows, n_measured) -> (n_rows, n_gaits, n_factors)."""
+        """Pr(Y_i = 1) per gait (eq. 5) for rows of finite measurements.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            Readings, shape (n_rows, n_measured).
+
+        Returns
+        -------
+        numpy.ndarray
+            Pr(Y_i = 1), shape (n_rows, n_gaits, n_factors).
+        """
         x = np.asarray(x, dtype=float).reshape(-1, self.n_measured)
         work = self._workspace(len(x))
         self._probabilities(x, work)
         self._moments(work)
+        return self._factor_marginals(work)
+
+    def factor_probabilities_from_probabilities(self, p: np.ndarray) -> np.ndarray:
+        """Pr(Y_i = 1) per gait (eq. 5) from given Pr(X = 1) instead of readings.
+
+        Parameters
+        ----------
+        p : numpy.ndarray
+            Pr(X_j = 1), shape (n_rows, n_gaits, n_measured).
+
+        Returns
+        -------
+        numpy.ndarray
+            Pr(Y_i = 1), shape (n_rows, n_gaits, n_factors).
+        """
+        return self._factor_marginals(self._moments_from(p))
+
+    def _moments_from(self, p: np.ndarray) -> "_Workspace":
+        """This thread's workspace with the block moments of Pr(X = 1) ``p`` (n_rows, n_gaits, n_measured)."""
+        p = np.asarray(p, dtype=float)
+        work = self._workspace(len(p))
+        work.p_measured[...] = np.moveaxis(p, 0, -1)
+        self._moments(work)
+        return work
+
+    def _factor_marginals(self, work: "_Workspace") -> np.ndarray:
+        """Pr(Y_i = 1) from the moments in ``work``: (n_rows, n_gaits, n_factors)."""
         return np.moveaxis(work.moments[:, self._factor_columns], -1, 0)
 
     def _risk_into(self, x: np.ndarray, out: np.ndarray) -> None:

@@ -1,41 +1,67 @@
-"""The main job until the simulator lands: Falling Risk over a measurement sequence.
+"""The demo: Falling Risk over a measurement sequence, as a plot and a text summary.
 
 Loads a saved model and a CSV of measurements (``time_s`` and one column per
 measured node, ``x1`` .. ``x6``), evaluates S(a) for every gait, treats NaN
 readings as sensor dropouts (worst case, see
 :meth:`FallingRiskModel.risk_batch`), and writes a plot and a text summary.
 
-Run ``python -m falling_risk.demo --help``.
+Run ``falling-risk demo --help``.
 """
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from falling_risk.bundled import DEFAULT_MODEL
+from falling_risk.bundled import DEFAULT_MODEL, DEMO_MEASUREMENTS
 from falling_risk.errors import InvalidMeasurementError
 from falling_risk.model import FallingRiskModel
 from falling_risk.persistence import load_model
 
-ROOT = Path(__file__).resolve().parent.parent
-DEFAULT_MEASUREMENTS = ROOT / "data" / "measurements" / "demo_walk.csv"
 
+def load_measurements(path, columns) -> tuple[np.ndarray, np.ndarray]:
+    """Read a CSV of readings, checked: its columns, its time, a complete last row.
 
-def load_measurements(path, n_measured: int) -> tuple[np.ndarray, np.ndarray]:
-    """(time [s], measurements) from a CSV, checked: columns, time, a complete last row."""
+    Parameters
+    ----------
+    path : path
+        A CSV with a header: ``time_s`` and the reading ``columns`` (other
+        columns are ignored); an empty field is a missing reading (NaN).
+    columns : sequence of str
+        The readings' columns, in measurement-vector order: a model's
+        ``limits.columns`` (``x1`` .. ``x6``).
+
+    Returns
+    -------
+    time_s : ndarray of shape (n_rows,)
+        Strictly increasing sample times [s].
+    x : ndarray of shape (n_rows, len(columns))
+        The readings, NaN where missing.
+
+    Raises
+    ------
+    InvalidMeasurementError
+        For a file that ends mid-row, is not CSV, lacks a column, holds a
+        value that is not a number, or whose time does not increase.
+    """
     path = Path(path)
     raw = path.read_bytes()
     if raw and not raw.endswith(b"\n"):
         raise InvalidMeasurementError(f"{path}: the file ends mid-row (half-written?)")
-    table = pd.read_csv(path)
-    columns = ["time_s", *(f"x{i + 1}" for i in range(n_measured))]
+    try:
+        table = pd.read_csv(path)
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as error:
+        raise InvalidMeasurementError(f"{path}: not a readable CSV ({' '.join(str(error).split())})") from None
+    columns = ["time_s", *columns]
     missing = [c for c in columns if c not in table.columns]
     if missing:
         raise InvalidMeasurementError(f"{path}: missing columns {missing}")
+    for column in columns:
+        if not pd.api.types.is_numeric_dtype(table[column]):
+            bad = table[column][pd.to_numeric(table[column], errors="coerce").isna() & table[column].notna()]
+            raise InvalidMeasurementError(f"{path}: column {column!r} row {bad.index[0]}: {bad.iloc[0]!r} is not a number")
     time_s = table["time_s"].to_numpy(dtype=float)
     if len(time_s) == 0 or not np.isfinite(time_s).all() or (np.diff(time_s) <= 0).any():
         raise InvalidMeasurementError(f"{path}: 'time_s' must be finite and strictly increasing")
@@ -104,10 +130,10 @@ def plot(model: FallingRiskModel, time_s: np.ndarray, x: np.ndarray, s: np.ndarr
     plt.close(fig)
 
 
-def run(model_path=DEFAULT_MODEL, measurements_path=DEFAULT_MEASUREMENTS, out_dir="out") -> str:
+def run(model_path=DEFAULT_MODEL, measurements_path=DEMO_MEASUREMENTS, out_dir="out") -> str:
     """Evaluate, write ``risk.png`` and ``summary.txt`` into ``out_dir``, return the summary."""
     model = load_model(model_path)
-    time_s, x = load_measurements(measurements_path, len(model.structure.measured))
+    time_s, x = load_measurements(measurements_path, model.limits.columns)
     s = model.risk_batch(x, on_missing="worst_case")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -115,17 +141,3 @@ def run(model_path=DEFAULT_MODEL, measurements_path=DEFAULT_MEASUREMENTS, out_di
     summary = summarise(model, time_s, x, s)
     (out / "summary.txt").write_text(summary + "\n")
     return summary
-
-
-def main(argv=None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--model", default=DEFAULT_MODEL, help="saved model (path without suffix)")
-    parser.add_argument("--measurements", default=DEFAULT_MEASUREMENTS, help="CSV: time_s, x1..x6")
-    parser.add_argument("--out", default="out", help="folder for risk.png and summary.txt")
-    args = parser.parse_args(argv)
-    print(run(args.model, args.measurements, args.out))
-    print(f"wrote {Path(args.out) / 'risk.png'} and {Path(args.out) / 'summary.txt'}")
-
-
-if __name__ == "__main__":
-    main()

@@ -63,6 +63,11 @@ def paper_model(limits: GaitLimits | None = None) -> FallingRiskModel:
     limits : GaitLimits, optional
         x_max table; defaults to :meth:`GaitLimits.paper`. Its gaits must be
         ``biped`` and ``quadruped``, the gaits the CPTs are set for.
+
+    Returns
+    -------
+    FallingRiskModel
+        The model, its ``cpt_source`` ``"hand-set"``.
     """
     limits = limits or GaitLimits.paper()
     unknown = sorted(set(limits.gaits) - set(HANDSET_FALL))

@@ -15,6 +15,8 @@ that turns a raw measurement into evidence. The defaults below are derived in
 from __future__ import annotations
 
 import math
+import numbers
+import sys
 from dataclasses import dataclass
 from typing import Mapping
 
@@ -25,11 +27,26 @@ from falling_risk.errors import InvalidModelError
 
 @dataclass(frozen=True)
 class Measurement:
-    """One measured quantity x_i, the evidence of node X_i."""
+    """One measured quantity x_i, the evidence of node X_i.
+
+    Parameters
+    ----------
+    node : str
+        The name of its node in the network, such as ``"X1"``.
+    quantity : str
+        What is measured, in words.
+    unit : str
+        The unit of the reading and of its x_max, such as ``"m"`` or ``"rad/s"``.
+    """
 
     node: str
     quantity: str
     unit: str
+
+    @property
+    def column(self) -> str:
+        """Its column in an episode log or a CSV of readings: the node's name in lower case (``x1`` for X1)."""
+        return self.node.lower()
 
 
 PAPER_MEASUREMENTS: tuple[Measurement, ...] = (
@@ -71,6 +88,57 @@ PAPER_X_MAX: dict[str, tuple[float, ...]] = {
 }
 
 
+#: The smallest x_max accepted: the smallest normal float (about 2.2e-308).
+#: Eq. 2-3 evaluate erf(|x| * sqrt(2) / x_max); for any x_max at least this
+#: large the scale sqrt(2) / x_max is finite (at most 6.4e307), so a finite
+#: reading gives a finite product (0 for x = 0, at worst +inf, where erf is 1)
+#: and Pr(X = 1) is never NaN. A subnormal x_max makes the scale infinite and
+#: 0 * inf is NaN. Any physical limit is many orders of magnitude larger.
+X_MAX_MIN = sys.float_info.min
+
+
+def check_x_max(value, where: str) -> float:
+    """``value`` as a float if it is a usable x_max, else an error naming ``where``.
+
+    Parameters
+    ----------
+    value : object
+        The candidate: a real number (not a bool, not a string), finite, and
+        at least :data:`X_MAX_MIN`.
+    where : str
+        The name of the field, for the message.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    InvalidModelError
+        If ``value`` is not such a number.
+
+    Examples
+    --------
+    >>> check_x_max(0.05, "x_max")
+    0.05
+    >>> check_x_max("0.05", "x_max")
+    Traceback (most recent call last):
+        ...
+    falling_risk.errors.InvalidModelError: x_max must be a number, got '0.05'
+    """
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise InvalidModelError(f"{where} must be a number, got {value!r}")
+    try:
+        number, shown = float(value), repr(value)
+    except OverflowError:
+        number, shown = math.inf, "an integer beyond the float range"
+    if not (math.isfinite(number) and number >= X_MAX_MIN):
+        raise InvalidModelError(
+            f"{where} must be positive and finite, at least {X_MAX_MIN!r} (so that 1/x_max is finite), got {shown}"
+        )
+    return number
+
+
 @dataclass(frozen=True)
 class GaitLimits:
     """The table of x_max [unit of x_i] per gait and measured node.
@@ -80,7 +148,14 @@ class GaitLimits:
     measurements : tuple of Measurement
         The measured nodes, in the order of the measurement vector.
     x_max : mapping of gait name to a sequence of floats
-        One positive, finite x_max per measurement, for every gait.
+        One x_max per measurement, for every gait: a real number (not a bool
+        or a string), finite and at least :data:`X_MAX_MIN`.
+
+    Raises
+    ------
+    InvalidModelError
+        If a gait name is not a non-empty string, a gait has the wrong number
+        of values, a value is not a usable x_max, or the table is empty.
 
     Examples
     --------
@@ -100,25 +175,28 @@ class GaitLimits:
         for gait, values in dict(self.x_max).items():
             if not isinstance(gait, str) or not gait:
                 raise InvalidModelError(f"x_max: gait names must be non-empty strings, got {gait!r}")
-            values = tuple(float(v) for v in values)
+            values = tuple(values)
             if len(values) != len(self.measurements):
                 raise InvalidModelError(
                     f"x_max[{gait!r}]: expected {len(self.measurements)} values "
                     f"(one per measured node), got {len(values)}"
                 )
-            for m, v in zip(self.measurements, values):
-                if not math.isfinite(v) or v <= 0:
-                    raise InvalidModelError(
-                        f"x_max[{gait!r}][{m.node}]: must be positive and finite, got {v!r}"
-                    )
-            table[gait] = values
+            table[gait] = tuple(
+                check_x_max(v, f"x_max[{gait!r}][{m.node}]") for m, v in zip(self.measurements, values)
+            )
         if not table:
             raise InvalidModelError("x_max: the table must hold at least one gait")
         object.__setattr__(self, "x_max", table)
 
     @classmethod
     def paper(cls) -> "GaitLimits":
-        """Defaults for the biped and quadruped gaits (docs/measurements.md)."""
+        """Defaults for the biped and quadruped gaits (docs/measurements.md).
+
+        Returns
+        -------
+        GaitLimits
+            :data:`PAPER_MEASUREMENTS` with the x_max of :data:`PAPER_X_MAX`.
+        """
         return cls(PAPER_MEASUREMENTS, PAPER_X_MAX)
 
     @property
@@ -131,18 +209,66 @@ class GaitLimits:
         """Measured node names, in measurement-vector order."""
         return tuple(m.node for m in self.measurements)
 
+    @property
+    def columns(self) -> tuple[str, ...]:
+        """The readings' columns in an episode log or a CSV (:attr:`Measurement.column`), in the same order.
+
+        Examples
+        --------
+        >>> GaitLimits.paper().columns
+        ('x1', 'x2', 'x3', 'x4', 'x5', 'x6')
+        """
+        return tuple(m.column for m in self.measurements)
+
     def sigma(self, gait: str) -> np.ndarray:
-        """Eq. 3: sigma_i = x_imax / 2 for one gait."""
+        """Eq. 3: sigma_i = x_imax / 2 for one gait.
+
+        Parameters
+        ----------
+        gait : str
+            A gait of the table.
+
+        Returns
+        -------
+        numpy.ndarray
+            sigma_i per measured node, shape (n_measurements,), in the unit of each x_i.
+
+        Raises
+        ------
+        InvalidModelError
+            If the gait is not in the table.
+        """
         if gait not in self.x_max:
             raise InvalidModelError(f"gait: unknown gait {gait!r}; known gaits are {list(self.gaits)}")
         return np.asarray(self.x_max[gait]) / 2
 
     def as_array(self) -> np.ndarray:
-        """x_max as an array of shape (n_gaits, n_measurements)."""
+        """x_max as an array of shape (n_gaits, n_measurements).
+
+        Returns
+        -------
+        numpy.ndarray
+            x_max [unit of x_i], one row per gait in :attr:`gaits` order.
+        """
         return np.array([self.x_max[g] for g in self.gaits])
 
     def gait_index(self, gaits) -> np.ndarray:
         """The index of each row's gait in ``self.gaits``; an unknown gait is named.
+
+        Parameters
+        ----------
+        gaits : array_like of str
+            One gait name per row, shape (n_rows,).
+
+        Returns
+        -------
+        numpy.ndarray
+            Integer indices into :attr:`gaits`, shape (n_rows,).
+
+        Raises
+        ------
+        InvalidModelError
+            If a gait is not in the table.
 
         Examples
         --------
@@ -157,6 +283,21 @@ class GaitLimits:
 
     def x_max_of(self, gaits) -> np.ndarray:
         """x_max of each row's gait: gait names (n_rows,) -> (n_rows, n_measurements).
+
+        Parameters
+        ----------
+        gaits : array_like of str
+            One gait name per row, shape (n_rows,).
+
+        Returns
+        -------
+        numpy.ndarray
+            x_max [unit of x_i] of each row's gait, shape (n_rows, n_measurements).
+
+        Raises
+        ------
+        InvalidModelError
+            If a gait is not in the table.
 
         Examples
         --------

@@ -3,18 +3,16 @@
 from __future__ import annotations
 
 from itertools import product
-from typing import Mapping
+from typing import Callable, Mapping
 
 import numpy as np
 
 from falling_risk.compiled import CompiledEvaluator
 from falling_risk.errors import InvalidMeasurementError, InvalidModelError
-from falling_risk.evidence import check_measurements, raise_non_finite
+from falling_risk.evidence import check_measurements, check_on_missing, raise_non_finite
 from falling_risk.limits import GaitLimits
 from falling_risk.network import build_network, check_network
 from falling_risk.structure import NetworkStructure
-
-ON_MISSING = ("raise", "worst_case")
 
 
 class FallingRiskModel:
@@ -22,7 +20,16 @@ class FallingRiskModel:
 
     The pgmpy network is the model; a :class:`CompiledEvaluator` derived from
     its CPTs answers the queries. Treat :attr:`network` as read-only: after
-    changing CPTs, build a new model from the changed network.
+    changing CPTs, build a new model from the changed network. Save and load
+    with :func:`falling_risk.save_model` and :func:`falling_risk.load_model`.
+
+    Every method that takes readings takes ``on_missing``, which says what a
+    NaN or infinite reading means: ``"raise"`` (the default) raises an
+    :class:`InvalidMeasurementError` naming the node and the row;
+    ``"worst_case"`` reads it as a sensor dropout, whose Pr(X_i = 1) may be
+    anything in [0, 1], and reports the most cautious answer (each method
+    says what that is). No NaN ever comes out under ``"worst_case"``; rows
+    without a missing reading take the normal path.
 
     Parameters
     ----------
@@ -36,6 +43,12 @@ class FallingRiskModel:
         Where the CPTs come from, for example ``"hand-set"`` or ``"learned"``.
     factor_meanings : mapping of str to str, optional
         What each factor node Y stands for.
+
+    Raises
+    ------
+    InvalidModelError
+        If the limits and the structure disagree on the measured nodes, or
+        the network does not pass :func:`falling_risk.network.check_network`.
 
     Examples
     --------
@@ -76,7 +89,21 @@ class FallingRiskModel:
         p_true: Mapping[str, np.ndarray],
         **metadata,
     ) -> "FallingRiskModel":
-        """Build from Pr(node = 1 | parents) tables (see :func:`build_network`)."""
+        """Build from Pr(node = 1 | parents) tables (see :func:`falling_risk.network.build_network`).
+
+        Parameters
+        ----------
+        structure : NetworkStructure
+        limits : GaitLimits
+        p_true : mapping of str to array_like
+            Pr(node = 1 | parents) of every factor and the fall node.
+        **metadata
+            ``cpt_source`` and optionally ``factor_meanings``.
+
+        Returns
+        -------
+        FallingRiskModel
+        """
         return cls(build_network(structure, limits.gaits, p_true), structure, limits, **metadata)
 
     @property
@@ -94,24 +121,51 @@ class FallingRiskModel:
         """Gait names, in the column order of every result."""
         return self.limits.gaits
 
-    def evidence(self, x) -> np.ndarray:
-        """Eq. 2-3: Pr(X_i = 1) per gait, shape (..., n_gaits, n_measured)."""
-        x = check_measurements(x, self.structure.measured)
-        p = self._evaluator.probabilities(x)
-        return p.reshape(*x.shape[:-1], *p.shape[1:])
+    def evidence(self, x, on_missing: str = "raise") -> np.ndarray:
+        """Eq. 2-3: Pr(X_i = 1) per gait.
 
-    def risk(self, x, gait: str | None = None):
-        """Falling Risk for one measurement vector.
+        Parameters
+        ----------
+        x : array_like
+            Readings, shape (..., n_measured).
+        on_missing : {"raise", "worst_case"}
+            Under ``"worst_case"`` a missing reading's Pr(X_i = 1) is reported
+            as 1.0, the top of the interval [0, 1] it may lie in.
 
-        Returns a dict gait -> S, or the float S(gait) when ``gait`` is given.
+        Returns
+        -------
+        numpy.ndarray
+            Shape (..., n_gaits, n_measured).
+        """
+        ev = self._evaluator
+        return self._answer(x, on_missing, ev.probabilities, lambda p: p)
+
+    def risk(self, x, on_missing: str = "raise") -> dict[str, float]:
+        """Falling Risk S(a) of every gait for one measurement vector (eq. 4).
+
+        Parameters
+        ----------
+        x : array_like
+            One reading per measured node, shape (n_measured,).
+        on_missing : {"raise", "worst_case"}
+            As in :meth:`risk_batch`.
+
+        Returns
+        -------
+        dict of str to float
+            Gait -> S, in the order of :attr:`gaits`.
+
+        Raises
+        ------
+        InvalidMeasurementError
+            If ``x`` is not one vector of numbers (use :meth:`risk_batch` for
+            several), or a reading is missing and ``on_missing="raise"``.
         """
         x = check_measurements(x, self.structure.measured)
         if x.ndim != 1:
             raise InvalidMeasurementError(f"measurements: expected one vector, got shape {x.shape}; use risk_batch")
-        s = self._evaluator.risk(x, threads=1)[0]
-        if gait is None:
-            return dict(zip(self.gaits, s.tolist()))
-        return float(s[self._gait_index(gait)])
+        s = self.risk_batch(x, on_missing)
+        return dict(zip(self.gaits, s.tolist()))
 
     def risk_batch(self, x, on_missing: str = "raise") -> np.ndarray:
         """Falling Risk for a batch: measurements (..., n_measured) -> (..., n_gaits).
@@ -121,62 +175,75 @@ class FallingRiskModel:
 
         Parameters
         ----------
+        x : array_like
+            Readings, shape (..., n_measured).
         on_missing : {"raise", "worst_case"}
-            What a NaN or infinite reading means. ``"raise"`` (default): an
-            error naming the node and row. ``"worst_case"``: a sensor dropout;
-            the missing X_i may be anything, so the row's risk is the maximum
-            of S over every Pr(X_i = 1) in [0, 1] for the missing nodes. S is
+            Under ``"worst_case"`` a row's risk is, for each gait, the maximum
+            of S over every Pr(X_i = 1) in [0, 1] of its missing nodes. S is
             multilinear in each Pr(X_i = 1), so that maximum is reached at a
-            vertex and is computed exactly: the risk can only go up, whatever
-            the CPTs, and it is never NaN.
+            vertex of [0, 1]^m and is computed exactly, over the 2^m vertices:
+            the risk can only go up, whatever the CPTs.
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (..., n_gaits).
         """
-        if on_missing not in ON_MISSING:
-            raise ValueError(f"on_missing: expected one of {ON_MISSING}, got {on_missing!r}")
-        x = check_measurements(x, self.structure.measured, require_finite=False)
+        ev = self._evaluator
+        return self._answer(x, on_missing, ev.risk, ev.risk_from_probabilities)
+
+    def factor_probabilities(self, x, on_missing: str = "raise") -> np.ndarray:
+        """Pr(Y_i = 1) per gait (eq. 5).
+
+        Parameters
+        ----------
+        x : array_like
+            Readings, shape (..., n_measured).
+        on_missing : {"raise", "worst_case"}
+            Under ``"worst_case"`` each Pr(Y_i = 1) is its own exact maximum
+            over the missing nodes' Pr(X = 1) in [0, 1]: multilinear, so
+            reached at a vertex (possibly a different vertex for each factor).
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (..., n_gaits, n_factors).
+        """
+        ev = self._evaluator
+        return self._answer(x, on_missing, ev.factor_probabilities, ev.factor_probabilities_from_probabilities)
+
+    def _answer(self, x, on_missing: str, of_readings: Callable, of_probabilities: Callable) -> np.ndarray:
+        """``of_readings`` of rows of readings, with NaN and inf handled as ``on_missing`` says.
+
+        ``of_probabilities`` computes the same answer from Pr(X = 1) of shape
+        (n_rows, n_gaits, n_measured); it is maximised over the vertices of
+        the missing nodes under ``"worst_case"``.
+        """
+        check_on_missing(on_missing)
+        x = check_measurements(x, self.structure.measured)
         rows = x.reshape(-1, x.shape[-1])
-        if np.isfinite(rows).all():
-            s = self._evaluator.risk(rows)
+        finite = np.isfinite(rows)
+        if finite.all():
+            out = of_readings(rows)
         elif on_missing == "raise":
             raise_non_finite(rows, self.structure.measured)
         else:
-            s = self._worst_case_risk(rows)
-        return s.reshape(*x.shape[:-1], len(self.gaits))
+            out = self._worst_case(rows, finite, of_readings, of_probabilities)
+        return out.reshape(*x.shape[:-1], *out.shape[1:])
 
-    def factor_probabilities(self, x) -> np.ndarray:
-        """Pr(Y_i = 1) per gait (eq. 5), shape (..., n_gaits, n_factors)."""
-        x = check_measurements(x, self.structure.measured)
-        q = self._evaluator.factor_probabilities(x)
-        return q.reshape(*x.shape[:-1], *q.shape[1:])
-
-    def save(self, path, format: str = "xmlbif"):
-        """Save as a network file plus metadata; see :func:`falling_risk.persistence.save_model`."""
-        from falling_risk.persistence import save_model
-
-        return save_model(self, path, format=format)
-
-    @classmethod
-    def load(cls, path) -> "FallingRiskModel":
-        """Load a saved model; see :func:`falling_risk.persistence.load_model`."""
-        from falling_risk.persistence import load_model
-
-        return load_model(path)
-
-    def _gait_index(self, gait: str) -> int:
-        if gait not in self.gaits:
-            raise InvalidMeasurementError(f"gait: unknown gait {gait!r}; known gaits are {list(self.gaits)}")
-        return self.gaits.index(gait)
-
-    def _worst_case_risk(self, rows: np.ndarray) -> np.ndarray:
-        finite = np.isfinite(rows)
-        s = np.empty((len(rows), len(self.gaits)))
+    def _worst_case(self, rows, finite, of_readings: Callable, of_probabilities: Callable) -> np.ndarray:
+        """Rows with a missing reading: the maximum over the vertices of their missing nodes."""
         complete = finite.all(axis=1)
-        if complete.any():
-            s[complete] = self._evaluator.risk(rows[complete])
+        worst = []
         for row in np.flatnonzero(~complete):
             missing = np.flatnonzero(~finite[row])
             p = self._evaluator.probabilities(np.where(finite[row], rows[row], 0.0))
             vertices = np.array(list(product((0.0, 1.0), repeat=len(missing))))
             p = np.repeat(p, len(vertices), axis=0)
             p[:, :, missing] = vertices[:, None, :]
-            s[row] = self._evaluator.risk_from_probabilities(p).max(axis=0)
-        return s
+            worst.append(of_probabilities(p).max(axis=0))
+        out = np.empty((len(rows), *worst[0].shape))
+        out[~complete] = worst
+        if complete.any():
+            out[complete] = of_readings(rows[complete])
+        return out

@@ -9,21 +9,44 @@ equal to the one written.
 
 from __future__ import annotations
 
+import warnings
 from typing import Mapping
 
 import numpy as np
 from pgmpy.factors.discrete import TabularCPD
 from pgmpy.models import DiscreteBayesianNetwork
 
-from falling_risk.errors import InvalidModelError
+from falling_risk.errors import InvalidModelError, RoundedTableWarning
 from falling_risk.structure import NetworkStructure
 
 BINARY_STATES = ("0", "1")
-_SUM_TOLERANCE = 1e-9
+
+#: How far a CPT column may sum from 1, and a root's prior from uniform: float
+#: round-off in a table written at full precision.
+SUM_TOLERANCE = 1e-9
+
+#: How far a column of a table read from a file may sum from 1, per state, and
+#: still be read as rounding: a tool that writes 6 significant digits
+#: (pyAgrum's BIFXML) moves each probability in [0, 1] by at most half a unit
+#: of its 6th digit, 5e-7 (exactly 0 for 1), so a column of n states sums to 1
+#: within n * 5e-7: 1e-6 for a binary node. Such a column is renormalised
+#: (:func:`renormalise_rounded`); an edit moves a sum further and is refused.
+ROUNDING_TOLERANCE_PER_STATE = 5e-7
 
 
 def node_states(structure: NetworkStructure, gaits: tuple[str, ...]) -> dict[str, tuple[str, ...]]:
-    """The states of every node: binary, except the gait node."""
+    """The states of every node: binary, except the gait node.
+
+    Parameters
+    ----------
+    structure : NetworkStructure
+    gaits : tuple of str
+        The states of the gait node.
+
+    Returns
+    -------
+    dict of str to tuple of str
+    """
     states = {node: BINARY_STATES for node in structure.nodes}
     states[structure.gait] = tuple(gaits)
     return states
@@ -39,6 +62,24 @@ def build_network(
     Measured nodes and the gait get uniform priors: eq. 2 sets the marginal
     of every X_i and the gait is always observed, so their priors never enter
     Falling Risk.
+
+    Parameters
+    ----------
+    structure : NetworkStructure
+    gaits : tuple of str
+        The states of the gait node.
+    p_true : mapping of str to array_like
+        Pr(node = 1 | parents) of every factor and the fall node, one axis
+        per parent in ``structure`` order.
+
+    Returns
+    -------
+    pgmpy.models.DiscreteBayesianNetwork
+
+    Raises
+    ------
+    InvalidModelError
+        If a table is missing, has the wrong shape, or is not a distribution.
     """
     states = node_states(structure, gaits)
     network = DiscreteBayesianNetwork()
@@ -81,7 +122,22 @@ def check_network(network: DiscreteBayesianNetwork, structure: NetworkStructure,
     """Raise :class:`InvalidModelError` unless ``network`` is a usable model.
 
     Checks the node set, each node's parents, that every node has a CPT with
-    the expected states, and that every CPT column is a distribution.
+    the expected states, that every CPT column is a distribution (within
+    :data:`SUM_TOLERANCE`), and that the stored priors of the measured nodes
+    and the gait are uniform.
+
+    Parameters
+    ----------
+    network : pgmpy.models.DiscreteBayesianNetwork
+    structure : NetworkStructure
+        Node roles and parents the network must have.
+    gaits : sequence of str
+        The states the gait node must have.
+
+    Raises
+    ------
+    InvalidModelError
+        Naming the node and what is wrong with it.
     """
     missing = sorted(set(structure.nodes) - set(network.nodes()))
     extra = sorted(set(network.nodes()) - set(structure.nodes))
@@ -98,6 +154,8 @@ def check_network(network: DiscreteBayesianNetwork, structure: NetworkStructure,
         cpd = network.get_cpds(node)
         if cpd is None:
             raise InvalidModelError(f"CPT of {node!r} is missing")
+        if set(cpd.variables[1:]) != parents:
+            raise InvalidModelError(f"CPT of {node!r}: conditioned on {cpd.variables[1:]}, not its parents")
         for variable in cpd.variables:
             names = tuple(str(s) for s in cpd.state_names[variable])
             if sorted(names) != sorted(states[variable]):
@@ -109,11 +167,57 @@ def check_network(network: DiscreteBayesianNetwork, structure: NetworkStructure,
         if not np.isfinite(values).all() or (values < 0).any() or (values > 1).any():
             raise InvalidModelError(f"CPT of {node!r}: probabilities must lie in [0, 1]")
         sums = values.sum(axis=0)
-        bad = np.flatnonzero(np.abs(sums - 1) > _SUM_TOLERANCE)
+        bad = np.flatnonzero(np.abs(sums - 1) > SUM_TOLERANCE)
         if bad.size:
             raise InvalidModelError(
                 f"CPT of {node!r}: column {int(bad[0])} ({_column_label(cpd, int(bad[0]))}) "
                 f"sums to {float(sums[bad[0]])!r}, not 1"
+            )
+    _check_uniform_priors(network, structure)
+
+
+def _check_uniform_priors(network: DiscreteBayesianNetwork, structure: NetworkStructure) -> None:
+    """Refuse a stored prior that Falling Risk would silently ignore."""
+    why = {x: "eq. 2 sets the marginal of every measured node from its reading" for x in structure.measured}
+    why[structure.gait] = "every risk is conditioned on a gait"
+    for node, reason in why.items():
+        prior = network.get_cpds(node).get_values()[:, 0]
+        if np.abs(prior - 1 / len(prior)).max() > SUM_TOLERANCE:
+            raise InvalidModelError(
+                f"CPT of {node!r}: the stored prior {prior.tolist()} is not uniform; {reason}, "
+                "so a non-uniform prior would be silently ignored"
+            )
+
+
+def renormalise_rounded(network: DiscreteBayesianNetwork, source: str) -> None:
+    """Renormalise, with a warning, CPT columns that miss 1 only by rounding.
+
+    A column whose sum is off 1 by more than :data:`SUM_TOLERANCE` but within
+    :data:`ROUNDING_TOLERANCE_PER_STATE` per state (a table another tool wrote
+    with 6 significant digits) is divided by its sum, and a
+    :class:`RoundedTableWarning` names the node and the largest deviation.
+    Columns further off, and tables with values outside [0, 1], are left for
+    :func:`check_network` to refuse.
+
+    Parameters
+    ----------
+    network : pgmpy.models.DiscreteBayesianNetwork
+        Read from a file; its CPTs are changed in place.
+    source : str
+        Where the network comes from, for the warning.
+    """
+    for cpd in network.get_cpds():
+        values = cpd.get_values()
+        if not np.isfinite(values).all() or (values < 0).any():
+            continue
+        deviation = float(np.abs(values.sum(axis=0) - 1).max())
+        if SUM_TOLERANCE < deviation <= ROUNDING_TOLERANCE_PER_STATE * len(values) + SUM_TOLERANCE:
+            cpd.normalize()
+            warnings.warn(
+                f"{source}: CPT of {cpd.variable!r} has a column summing to 1 only within {deviation:.3g} "
+                "(probabilities rounded by the tool that wrote the file); renormalised",
+                RoundedTableWarning,
+                stacklevel=2,
             )
 
 
@@ -132,6 +236,22 @@ def conditional_true(
 
     Works whatever the CPT's own evidence order and state order are (a file
     written by another tool may order them differently).
+
+    Parameters
+    ----------
+    network : pgmpy.models.DiscreteBayesianNetwork
+        A checked network.
+    node : str
+        A binary node.
+    parents : tuple of str
+        Its parents, in the axis order wanted.
+    states : mapping of str to tuple of str
+        Every node's states (:func:`node_states`), in the index order wanted.
+
+    Returns
+    -------
+    numpy.ndarray
+        One axis per parent.
     """
     cpd = network.get_cpds(node)
     values = cpd.get_values().reshape(tuple(cpd.cardinality))

@@ -59,7 +59,13 @@ class NetworkStructure:
 
     @classmethod
     def paper(cls) -> "NetworkStructure":
-        """The structure of the paper's Fig. 4."""
+        """The structure of the paper's Fig. 4.
+
+        Returns
+        -------
+        NetworkStructure
+            X1..X6, Y1..Y3 (each with two X parents) and Z with parents Y1, Y2, Y3 and the gait.
+        """
         return cls(
             measured=("X1", "X2", "X3", "X4", "X5", "X6"),
             factors=("Y1", "Y2", "Y3"),
@@ -77,12 +83,61 @@ class NetworkStructure:
         return (*self.measured, *self.factors, self.fall, self.gait)
 
     def parents_of(self, node: str) -> tuple[str, ...]:
-        """Parents of ``node`` (empty for a root)."""
+        """Parents of ``node`` (empty for a root).
+
+        Parameters
+        ----------
+        node : str
+            A node name.
+
+        Returns
+        -------
+        tuple of str
+            Its parents, in the order of :attr:`parents`.
+        """
         return self.parents.get(node, ())
 
     def edges(self) -> list[tuple[str, str]]:
-        """Directed edges (parent, child), children in node order."""
+        """Directed edges (parent, child), children in node order.
+
+        Returns
+        -------
+        list of tuple of str
+            One (parent, child) pair per edge.
+        """
         return [(p, n) for n in self.nodes for p in self.parents_of(n)]
+
+    def factor_blocks(self) -> list[tuple[tuple[str, ...], tuple[str, ...]]]:
+        """The factors grouped into blocks that share no measured parent: [(factors, their measured parents)].
+
+        The X nodes are independent roots, so given the readings two blocks
+        are independent: the compiled evaluator takes the product of their
+        moments (eq. 4 is that product when every Y_i is its own block, as in
+        Fig. 4), and EM sums each block's hidden X out on its own. Factors and
+        measured nodes keep the structure's order; a block formed by merging
+        comes after the blocks left as they were.
+
+        Returns
+        -------
+        list of tuple
+            One (factors, measured parents) pair of tuples of node names per block.
+
+        Examples
+        --------
+        >>> NetworkStructure.paper().factor_blocks()
+        [(('Y1',), ('X1', 'X2')), (('Y2',), ('X3', 'X4')), (('Y3',), ('X5', 'X6'))]
+        >>> NetworkStructure(("X1", "X2"), ("Y1", "Y2", "Y3"),
+        ...                  {"Y1": ("X1",), "Y2": ("X2",), "Y3": ("X1",), "Z": ("Y1", "Y2", "Y3")}).factor_blocks()
+        [(('Y2',), ('X2',)), (('Y1', 'Y3'), ('X1',))]
+        """
+        blocks: list[tuple[set, set]] = []
+        for factor in self.factors:
+            xs = {p for p in self.parents_of(factor) if p in self.measured}
+            joined = [b for b in blocks if b[1] & xs]
+            merged = ({factor}.union(*(b[0] for b in joined)), xs.union(*(b[1] for b in joined)))
+            blocks = [b for b in blocks if b not in joined] + [merged]
+        return [(tuple(f for f in self.factors if f in ys), tuple(x for x in self.measured if x in xs))
+                for ys, xs in blocks]
 
     def _validate(self) -> None:
         names = self.nodes

@@ -1,14 +1,16 @@
 """Falling Risk as a scikit-learn classifier, so that sklearn's metrics, cross-validation and calibration apply.
 
-:class:`FallingRiskClassifier` fits the network's CPTs to rows of raw
-measurements (and, optionally, a gait column) labelled with falls, by
-:class:`learning.em.SoftEvidenceEM` with the factors latent (scikit-learn
-passes no labels but y), and predicts Pr(fall) as the core computes Falling
-Risk. Started from a model (the hand-set one, or one fitted on labelled
-factors), it keeps that model's structure and x_max table; without one it
-builds a network of the paper's shape for any number of features: one
-factor per pair of features, the fall node over all factors, and an x_max
-per feature from the training rows.
+:class:`FallingRiskClassifier` is the array-in adapter of the network: it
+takes ``(X, y)`` as scikit-learn's model selection passes them (numbers:
+the raw measurements and, optionally, a column of gait indices; y the
+falls) where the other learners of :mod:`learning` take the training table.
+It fits the network's CPTs by :class:`learning.em.SoftEvidenceEM` with the
+factors latent (scikit-learn passes no labels but y), and predicts Pr(fall)
+as the core computes Falling Risk. Started from a model (the hand-set one,
+or one fitted on labelled factors), it keeps that model's structure and
+x_max table; without one it builds a network of the paper's shape for any
+number of features: one factor per pair of features, the fall node over all
+factors, and an x_max per feature from the training rows.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 from falling_risk.limits import GaitLimits, Measurement
 from falling_risk.model import FallingRiskModel
 from falling_risk.structure import NetworkStructure
+from learning.base import as_proba
 from learning.em import SoftEvidenceEM
 
 #: The gait of a model built without a start model and without a gait column.
@@ -74,7 +77,21 @@ class FallingRiskClassifier(ClassifierMixin, BaseEstimator):
         self.tolerance = tolerance
 
     def fit(self, X, y):
-        """Fit the CPTs to the rows of ``X`` and their labels ``y`` (two classes)."""
+        """Fit the CPTs to the rows of ``X`` and their labels ``y`` (two classes).
+
+        Parameters
+        ----------
+        X : array-like of shape (n_rows, n_features)
+            Raw measurements, in the order of the start model's measured
+            nodes, and the gait column if ``gait_column`` names one.
+        y : array-like of shape (n_rows,)
+            Two classes; the second (in sorted order) is the fall.
+
+        Returns
+        -------
+        FallingRiskClassifier
+            The classifier itself.
+        """
         X, y = validate_data(self, X, y, dtype=float)
         check_classification_targets(y)
         self.classes_, z = np.unique(y, return_inverse=True)
@@ -92,15 +109,35 @@ class FallingRiskClassifier(ClassifierMixin, BaseEstimator):
         return self
 
     def predict_proba(self, X) -> np.ndarray:
-        """[Pr(no fall), Pr(fall)] per row: the fitted model's Falling Risk for the row's gait."""
+        """[Pr(no fall), Pr(fall)] per row: the fitted model's Falling Risk for the row's gait.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_rows, n_features)
+            As for :meth:`fit`.
+
+        Returns
+        -------
+        ndarray of shape (n_rows, 2)
+        """
         check_is_fitted(self)
         X = validate_data(self, X, dtype=float, reset=False)
         x, gait_codes = self._split(X)
-        risk = self.model_.risk_batch(x)[np.arange(len(x)), _checked_gaits(gait_codes, self.model_.gaits)]
-        return np.column_stack([1.0 - risk, risk])
+        return as_proba(self.model_.risk_batch(x)[np.arange(len(x)), _checked_gaits(gait_codes, self.model_.gaits)])
 
     def predict(self, X) -> np.ndarray:
-        """The fall class where Falling Risk is over one half, the other class elsewhere."""
+        """The fall class where Falling Risk is over one half, the other class elsewhere.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_rows, n_features)
+            As for :meth:`fit`.
+
+        Returns
+        -------
+        numpy.ndarray of shape (n_rows,)
+            One of :attr:`classes_` per row.
+        """
         check_is_fitted(self)
         return self.classes_[(self.predict_proba(X)[:, 1] > 0.5).astype(int)]
 

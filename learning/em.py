@@ -10,19 +10,22 @@ Y) are hidden variables, and the CPTs of the factors and the fall node are
 fitted by EM: the E-step is exact (given x, the factors fall into groups
 that share no measured parent; each group's X are summed out on its own,
 and only the factors' joint states, 2**3 in the paper's network, meet in
-Z), the M-step adds the Dirichlet prior of :class:`learning.parameters.CPTEstimator`
+Z), the M-step adds the Dirichlet prior of :class:`learning.cpt.CPTEstimator`
 to the expected counts. The likelihood of a row is the core's own
 Pr(Z | x, gait) (times Pr(Y | x) when Y is labelled), so what EM maximises is
 what the model reports: Falling Risk.
 
-Discretising x (X_i = 1 when |x_i| is over some threshold) would make the
+Discretising x (X_i = 1 when ``|x_i|`` is over some threshold) would make the
 data complete and the fit a single count, but it would fit a different
 model from the one the core evaluates, which feeds it probabilities.
 
-With Y latent the factors' CPTs are not identifiable from (x, gait, Z) alone
-(FACTS.md): only Pr(Z | x, gait) is. EM then keeps whatever meaning the
-start model gives the factors, which is why it starts from a fit on
-labelled rows, or from the hand-set model.
+With Y latent the factors' CPTs are not identifiable from (x, gait, Z)
+alone, only Pr(Z | x, gait) is: a model whose factor Y1 has its two states
+swapped (its CPT turned over, Z's table flipped along the Y1 axis) gives
+every row the same likelihood, to 1e-16 (docs/learning.md, "EM with the
+evidence as the core reads it"). EM then keeps whatever meaning the start
+model gives the factors, which is why it starts from a fit on labelled
+rows, or from the hand-set model.
 """
 
 from __future__ import annotations
@@ -33,12 +36,15 @@ import numpy as np
 import pandas as pd
 
 from falling_risk.evidence import probability_true
+from falling_risk.limits import GaitLimits
 from falling_risk.model import FallingRiskModel
 from falling_risk.network import conditional_true, node_states
-from learning.parameters import CPTEstimator, InvalidTrainingDataError, encode_rows
+from falling_risk.structure import NetworkStructure
+from learning.base import InvalidTrainingDataError, NetworkEstimator, checked_readings
+from learning.cpt import conditional, encode_rows, prior_counts
 
 
-class SoftEvidenceEM:
+class SoftEvidenceEM(NetworkEstimator):
     """Fit the factor and fall CPTs of a structure to rows of (x, gait, Z[, Y]) by EM.
 
     Parameters
@@ -47,20 +53,22 @@ class SoftEvidenceEM:
         The model EM starts from; it also gives the structure and the x_max
         table (the sigma of eq. 3 per gait).
     prior, equivalent_sample_size, pseudo_counts
-        The Dirichlet prior of the M-step (see :class:`CPTEstimator`).
-    max_iterations : int
+        The Dirichlet prior of the M-step (see :class:`learning.cpt.CPTEstimator`).
+    max_iterations : int, default 50
         Upper bound on EM iterations.
-    tolerance : float
+    tolerance : float, default 1e-6
         Stop once the mean log-likelihood per row gains less than this.
-    chunk_rows : int
+    chunk_rows : int, default 8192
         Rows per E-step block (memory: rows x configurations x 8 bytes).
 
     Attributes
     ----------
     model_ : FallingRiskModel
-        The fitted model (after :meth:`fit`).
+        The fitted model.
     log_likelihood_ : list of float
         Mean log-likelihood per row of each model EM went through, the start first.
+    n_iterations_ : int
+        The EM iterations run.
 
     Examples
     --------
@@ -73,101 +81,130 @@ class SoftEvidenceEM:
     >>> em = SoftEvidenceEM(paper_model(), max_iterations=5).fit(rows)
     >>> em.log_likelihood_[-1] > em.log_likelihood_[0]
     True
+    >>> em.predict_proba(rows[:2]).shape  # [Pr(no fall), Pr(fall)] per row
+    (2, 2)
     """
 
     def __init__(self, start: FallingRiskModel, *, prior: str = "bdeu", equivalent_sample_size=5.0,
                  pseudo_counts=None, max_iterations: int = 50, tolerance: float = 1e-6, chunk_rows: int = 8192):
-        if not (isinstance(max_iterations, int) and max_iterations >= 0):
-            raise ValueError(f"max_iterations: a non-negative integer, got {max_iterations!r}")
         self.start = start
-        self.structure = start.structure
-        self.limits = start.limits
-        self.max_iterations, self.tolerance, self.chunk_rows = max_iterations, float(tolerance), int(chunk_rows)
-        self._estimator = CPTEstimator(self.structure, self.limits.gaits, prior=prior,
-                                       equivalent_sample_size=equivalent_sample_size, pseudo_counts=pseudo_counts)
-        self._fitted = (*self.structure.factors, self.structure.fall)
-        self._groups = self._blocks()  # fixed by the structure: found once, used in every E-step block
+        self.prior = prior
+        self.equivalent_sample_size = equivalent_sample_size
+        self.pseudo_counts = pseudo_counts
+        self.max_iterations = max_iterations
+        self.tolerance = tolerance
+        self.chunk_rows = chunk_rows
 
     def fit(self, rows: pd.DataFrame) -> SoftEvidenceEM:
         """Run EM on ``rows``: the measured nodes' raw readings, ``gait``, Z, and optionally every factor.
 
-        Rows must be complete: a reading that is NaN or infinite, a gait the
-        model does not know, or a Z that is not 0/1 raises
-        :class:`InvalidTrainingDataError` naming the column.
+        Parameters
+        ----------
+        rows : pandas.DataFrame
+            The training table (:mod:`learning.base`). Rows must be complete:
+            a reading that is NaN or infinite, a gait the model does not
+            know, or a Z that is not 0/1 raises
+            :class:`~learning.base.InvalidTrainingDataError` naming the
+            column. Either every factor is labelled or none is.
+
+        Returns
+        -------
+        SoftEvidenceEM
+            The estimator itself.
         """
-        data = self._encode(rows)
-        tables = self._tables(self.start)
+        if not (isinstance(self.max_iterations, int) and self.max_iterations >= 0):
+            raise ValueError(f"max_iterations: a non-negative integer, got {self.max_iterations!r}")
+        structure, limits = self.start.structure, self.start.limits
+        e_step = _EStep(structure, limits, int(self.chunk_rows))
+        prior = prior_counts(structure, e_step.states, self.prior, self.equivalent_sample_size, self.pseudo_counts)
+        data = e_step.encode(rows)
+        tables = e_step.tables(self.start)
         self.log_likelihood_ = []
         for iteration in range(self.max_iterations + 1):
-            counts, log_likelihood = self._expected_counts(data, tables)
+            counts, log_likelihood = e_step.expected_counts(data, tables)
             self.log_likelihood_.append(log_likelihood / data["n_rows"])
-            converged = iteration > 0 and self.log_likelihood_[-1] - self.log_likelihood_[-2] < self.tolerance
+            converged = iteration > 0 and self.log_likelihood_[-1] - self.log_likelihood_[-2] < float(self.tolerance)
             if converged or iteration == self.max_iterations:
                 break
-            for node in self._fitted:
-                self._estimator.counts[node] = counts[node]
-            tables = {node: self._estimator.cpt(node) for node in self._fitted}
+            tables = {node: conditional(counts[node] + prior[node]) for node in e_step.fitted}
         self.n_iterations_ = iteration
         self.model_ = FallingRiskModel.from_tables(
-            self.structure, self.limits, {node: tables[node][..., 1] for node in self._fitted}, cpt_source="learned")
+            structure, limits, {node: tables[node][..., 1] for node in e_step.fitted}, cpt_source="learned")
         return self
 
-    def predict_risk(self, rows: pd.DataFrame) -> np.ndarray:
-        """Pr(Z = 1 | x, gait) of every row under the fitted model, by the E-step's own sums."""
-        data = self._encode(rows.assign(Z=0), labels=False)
-        return self._fall_probability(data, self._tables(self.model_))
+    def score_samples(self, rows: pd.DataFrame) -> np.ndarray:
+        """log Pr(Z, Y | x, gait) of every row under ``model_``, by the E-step's own sums.
+
+        With the factors left out of ``rows`` and Z = 1 everywhere, its
+        exponential is the Falling Risk of each row's gait.
+
+        Parameters
+        ----------
+        rows : pandas.DataFrame
+            As for :meth:`fit`: readings, ``gait``, Z, and every factor or none.
+
+        Returns
+        -------
+        ndarray of shape (n_rows,)
+        """
+        e_step, data, tables = self._scored(rows)
+        return np.concatenate([np.log(likelihood) for likelihood in e_step.likelihoods(data, tables)])
+
+    def score(self, rows: pd.DataFrame) -> float:
+        """Mean log Pr(Z, Y | x, gait) per row under ``model_``: what EM maximises.
+
+        On held-out rows this is what the training pipeline compares
+        structures by (:mod:`learning.pipeline`).
+
+        Parameters
+        ----------
+        rows : pandas.DataFrame
+            As for :meth:`fit`.
+
+        Returns
+        -------
+        float
+        """
+        e_step, data, tables = self._scored(rows)
+        return sum(float(np.log(likelihood).sum()) for likelihood in e_step.likelihoods(data, tables)) / data["n_rows"]
+
+    def _scored(self, rows: pd.DataFrame):
+        e_step = _EStep(self.model_.structure, self.model_.limits, int(self.chunk_rows))
+        return e_step, e_step.encode(rows), e_step.tables(self.model_)
+
+
+class _EStep:
+    """The E-step of one structure and x_max table: rows encoded, the exact posterior, the expected counts."""
+
+    def __init__(self, structure: NetworkStructure, limits: GaitLimits, chunk_rows: int):
+        self.structure, self.limits, self.chunk_rows = structure, limits, chunk_rows
+        self.states = node_states(structure, limits.gaits)
+        self.fitted = (*structure.factors, structure.fall)
+        self.groups = structure.factor_blocks()  # fixed by the structure: found once, used in every block of rows
 
     # --- data ----------------------------------------------------------------------------------
-    def _encode(self, rows: pd.DataFrame, labels: bool = True) -> dict:
-        measured, gaits = self.structure.measured, self.limits.gaits
-        missing = [c for c in (*measured, "gait", "Z") if c not in rows.columns]
-        if missing:
-            raise InvalidTrainingDataError(f"rows: missing column(s) {missing}")
-        x = rows[list(measured)].to_numpy(dtype=float)
-        bad = ~np.isfinite(x)
-        if bad.any():
-            row, column = np.argwhere(bad)[0]
-            raise InvalidTrainingDataError(
-                f"column {measured[column]!r}: reading {x[row, column]!r} at row {rows.index[row]!r}; "
-                "training rows need every reading (drop or impute dropouts first)")
-        states = node_states(self.structure, gaits)
-        labelled = [y for y in self.structure.factors if y in rows.columns] if labels else []
+    def encode(self, rows: pd.DataFrame) -> dict:
+        x = checked_readings(rows, self.structure.measured)
+        labelled = [y for y in self.structure.factors if y in rows.columns]
         if labelled and len(labelled) != len(self.structure.factors):
             raise InvalidTrainingDataError(f"rows: label all factors {list(self.structure.factors)} or none; "
                                            f"got {labelled}")
-        codes = encode_rows(rows, {node: states[node] for node in ("gait", "Z", *labelled)})
+        codes = encode_rows(rows, {node: self.states[node] for node in ("gait", "Z", *labelled)})
         gait = codes["gait"].astype(np.intp)
         sigma = self.limits.as_array()[gait] / 2  # eq. 3, for each row's gait
         return {"p": probability_true(x, sigma), "gait": gait, "Z": codes["Z"].astype(np.intp),
                 "Y": {y: codes[y].astype(np.intp) for y in labelled}, "n_rows": len(rows)}
 
-    def _tables(self, model: FallingRiskModel) -> dict[str, np.ndarray]:
+    def tables(self, model: FallingRiskModel) -> dict[str, np.ndarray]:
         """Pr(node | parents) with the node's own two states last, for every fitted node."""
-        states = node_states(self.structure, self.limits.gaits)
         tables = {}
-        for node in self._fitted:
-            p_true = conditional_true(model.network, node, self.structure.parents_of(node), states)
+        for node in self.fitted:
+            p_true = conditional_true(model.network, node, self.structure.parents_of(node), self.states)
             tables[node] = np.stack([1.0 - p_true, p_true], axis=-1)
         return tables
 
     # --- E-step --------------------------------------------------------------------------------
-    def _blocks(self) -> list[tuple[tuple[str, ...], tuple[str, ...]]]:
-        """Factors grouped by shared measured parents: (factors, their measured parents) per group.
-
-        Given x the groups are independent, so each group's hidden X are
-        summed out on their own (4 configurations per factor in the paper's
-        network) and only the factors' joint states, 2**3, meet in Z.
-        """
-        groups: list[tuple[set, set]] = []
-        for factor in self.structure.factors:
-            xs = {p for p in self.structure.parents_of(factor) if p in self.structure.measured}
-            joined = [g for g in groups if g[1] & xs]
-            merged = ({factor}.union(*(g[0] for g in joined)), xs.union(*(g[1] for g in joined)))
-            groups = [g for g in groups if g not in joined] + [merged]
-        order = self.structure.factors + self.structure.measured
-        return [(tuple(sorted(f, key=order.index)), tuple(sorted(x, key=order.index))) for f, x in groups]
-
-    def _posterior(self, data: dict, tables: dict, rows: slice):
+    def posterior(self, data: dict, tables: dict, rows: slice):
         """For a block of rows: the likelihood of each row, and per fitted node the posterior mass over its
         family's states as (flat family index, weight) arrays, for the expected counts."""
         factors, fall = self.structure.factors, self.structure.fall
@@ -176,7 +213,7 @@ class SoftEvidenceEM:
         y_config = _configurations(len(factors))  # the factors' joint states, in factor order
         weight = np.ones((n, len(y_config)))
         groups = []
-        for block, xs in self._groups:
+        for block, xs in self.groups:
             u_config, b_config = _configurations(len(xs)), _configurations(len(block))
             prior = np.ones((n, len(u_config)))
             for i, node in enumerate(xs):
@@ -210,11 +247,21 @@ class SoftEvidenceEM:
                 masses[factor] = (value, mass)
         return likelihood, masses
 
-    def _expected_counts(self, data: dict, tables: dict):
-        counts = {node: np.zeros(tables[node].shape) for node in self._fitted}
+    def _chunks(self, data: dict):
+        """Slices of at most ``chunk_rows`` rows, in order."""
+        return (slice(start, start + self.chunk_rows) for start in range(0, data["n_rows"], self.chunk_rows))
+
+    def likelihoods(self, data: dict, tables: dict):
+        """The likelihood of every row, block by block of rows."""
+        for rows in self._chunks(data):
+            yield self.posterior(data, tables, rows)[0]
+
+    def expected_counts(self, data: dict, tables: dict):
+        """The expected counts of every fitted node's family, and the log-likelihood of all rows."""
+        counts = {node: np.zeros(tables[node].shape) for node in self.fitted}
         log_likelihood = 0.0
-        for start in range(0, data["n_rows"], self.chunk_rows):
-            likelihood, masses = self._posterior(data, tables, slice(start, start + self.chunk_rows))
+        for rows in self._chunks(data):
+            likelihood, masses = self.posterior(data, tables, rows)
             log_likelihood += float(np.log(likelihood).sum())
             for node, (value, mass) in masses.items():
                 family = (*self.structure.parents_of(node), node)
@@ -223,11 +270,6 @@ class SoftEvidenceEM:
                 counts[node] += np.bincount(index.ravel(), weights=mass.ravel(),
                                             minlength=counts[node].size).reshape(counts[node].shape)
         return counts, log_likelihood
-
-    def _fall_probability(self, data: dict, tables: dict) -> np.ndarray:
-        ones = {**data, "Z": np.ones_like(data["Z"]), "Y": {}}
-        return np.concatenate([self._posterior(ones, tables, slice(start, start + self.chunk_rows))[0]
-                               for start in range(0, data["n_rows"], self.chunk_rows)])
 
 
 def _configurations(n_nodes: int) -> np.ndarray:

@@ -5,7 +5,8 @@ judged by (ROC-AUC; average precision, since falls are rare; Brier score;
 log loss; the expected calibration error). :func:`lead_time` asks what a
 robot would get out of the risk: with an alarm threshold set so that it
 raises at most a given number of false alarms per minute of walking, how
-long before each fall the alarm comes.
+long before each fall the alarm comes. :func:`compare` puts both in one
+table, one row per model.
 """
 
 from __future__ import annotations
@@ -27,7 +28,21 @@ EPSILON = 1e-12
 
 
 def expected_calibration_error(y, p, n_bins: int = 10) -> float:
-    """Mean |observed fall rate - predicted risk| over equal-width risk bins, weighted by their rows.
+    """Mean ``|observed fall rate - predicted risk|`` over equal-width risk bins, weighted by their rows.
+
+    Parameters
+    ----------
+    y : array_like of shape (n_rows,)
+        The labels: 1 for a fall, 0 for none.
+    p : array_like of shape (n_rows,)
+        The predicted risks, probabilities in [0, 1].
+    n_bins : int
+        The number of bins of width 1 / ``n_bins`` over [0, 1] (a risk of 1 goes into the last).
+
+    Returns
+    -------
+    float
+        The error, a probability in [0, 1]; 0 for a calibrated model.
 
     Examples
     --------
@@ -44,7 +59,27 @@ def expected_calibration_error(y, p, n_bins: int = 10) -> float:
 
 
 def classification_scores(y, p) -> dict[str, float]:
-    """ROC-AUC, average precision, Brier score, log loss and expected calibration error of risks ``p``."""
+    """ROC-AUC, average precision, Brier score, log loss and expected calibration error of risks ``p``.
+
+    Parameters
+    ----------
+    y : array_like of shape (n_rows,)
+        The labels: 1 for a fall, 0 for none; both must occur.
+    p : array_like of shape (n_rows,)
+        The predicted risks, finite probabilities in [0, 1] (clipped :data:`EPSILON` from 0 and 1 for the
+        log loss).
+
+    Returns
+    -------
+    dict of str to float
+        ``roc_auc``, ``average_precision``, ``brier``, ``log_loss`` (in nats) and ``ece``
+        (:func:`expected_calibration_error`, 10 bins).
+
+    Raises
+    ------
+    ValueError
+        If a risk is not a finite probability, or ``y`` holds only one class.
+    """
     y, p = np.asarray(y, dtype=int), np.asarray(p, dtype=float)
     if not np.isfinite(p).all() or (p < 0).any() or (p > 1).any():
         raise ValueError("p: risks must be finite probabilities in [0, 1]")
@@ -56,7 +91,17 @@ def classification_scores(y, p) -> dict[str, float]:
 
 
 def plot_calibration(curves: dict, path, n_bins: int = 10) -> None:
-    """Observed fall rate against predicted risk, one line per model: {name: (y, p)} -> PNG at ``path``."""
+    """Observed fall rate against predicted risk, one line per model: {name: (y, p)} -> PNG at ``path``.
+
+    Parameters
+    ----------
+    curves : dict of str to (array_like, array_like)
+        Model name -> (labels, 1 for a fall; predicted risks in [0, 1]), one line each.
+    path : str or os.PathLike
+        The PNG file to write (replaced if it exists).
+    n_bins : int
+        The number of equal-width risk bins of each curve; empty bins are left out.
+    """
     figure, axis = plt.subplots(figsize=(5, 5))
     axis.plot([0, 1], [0, 1], color="grey", linestyle=":", label="perfectly calibrated")
     for name, (y, p) in curves.items():
@@ -71,7 +116,18 @@ def plot_calibration(curves: dict, path, n_bins: int = 10) -> None:
 
 @dataclass(frozen=True)
 class LeadTime:
-    """Warning before falls at one alarm threshold."""
+    """Warning before falls at one alarm threshold.
+
+    Parameters
+    ----------
+    threshold : float
+        The alarm is on while the risk is at least this (``inf``: never).
+    false_alarms_per_min : float
+        Rises of the alarm that no fall followed within the warning window, per minute of the samples
+        outside those windows (NaN when there are none).
+    lead_times_s : numpy.ndarray
+        Per fall: how long before it the alarm came [s] (0 when it did not).
+    """
 
     threshold: float  #: the alarm is on while the risk is at least this
     false_alarms_per_min: float  #: alarms raised in walking that no fall followed, per minute of it
@@ -79,6 +135,7 @@ class LeadTime:
 
     @property
     def median_s(self) -> float:
+        """The median lead time over the falls [s]; NaN without a fall."""
         return float(np.median(self.lead_times_s)) if len(self.lead_times_s) else math.nan
 
 
@@ -92,6 +149,8 @@ def lead_time(rows: pd.DataFrame, fall_times_s: dict, false_alarms_per_min: floa
         ``episode``, ``time_s`` and ``risk`` of every held-out sample.
     fall_times_s : dict
         Episode -> time of its fall [s], for the episodes that fell.
+    false_alarms_per_min : float
+        The most false alarms per minute of walking outside the warning windows that the threshold may give.
     window_s : float
         An alarm raised within this long before a fall is a warning of it;
         the alarm's first rise in that window sets the lead time. Any other
@@ -101,6 +160,12 @@ def lead_time(rows: pd.DataFrame, fall_times_s: dict, false_alarms_per_min: floa
         taken is the lowest from which on every higher one keeps to the
         false-alarm rate (the rate need not fall steadily: a higher
         threshold can split one alarm in two).
+
+    Returns
+    -------
+    LeadTime
+        The threshold taken, its false-alarm rate, and the lead time of every fall of the episodes in
+        ``rows``; the threshold is ``inf`` (no alarm) when even the highest risk gives too many false alarms.
     """
     rows = rows.sort_values(["episode", "time_s"], kind="stable")
     episode = rows["episode"].to_numpy()
@@ -129,3 +194,32 @@ def lead_time(rows: pd.DataFrame, fall_times_s: dict, false_alarms_per_min: floa
             break
         best = result
     return best
+
+
+def compare(risks: dict, test: pd.DataFrame, fall_times_s: dict, false_alarms_per_min: float = 1.0,
+            window_s: float = 5.0) -> pd.DataFrame:
+    """One row per model: the scores of :func:`classification_scores` and the lead time, on ``test``.
+
+    Parameters
+    ----------
+    risks : dict of str to ndarray
+        Model name -> its risk of every row of ``test``; the table keeps this order.
+    test : pandas.DataFrame
+        ``episode``, ``time_s`` and ``Z`` of the held-out rows.
+    fall_times_s : dict
+        Episode -> time of its fall [s], as for :func:`lead_time`.
+    false_alarms_per_min, window_s
+        Of :func:`lead_time`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Indexed by ``model``: ``roc_auc``, ``average_precision``, ``brier``,
+        ``log_loss``, ``ece``, ``median_lead_time_s`` and ``false_alarms_per_min``.
+    """
+    table = []
+    for name, risk in risks.items():
+        warning = lead_time(test.assign(risk=risk), fall_times_s, false_alarms_per_min, window_s)
+        table.append({"model": name, **classification_scores(test["Z"], risk),
+                      "median_lead_time_s": warning.median_s, "false_alarms_per_min": warning.false_alarms_per_min})
+    return pd.DataFrame(table).set_index("model")

@@ -10,68 +10,121 @@ search space, so the result is a :class:`NetworkStructure` that goes
 through the core's code path unchanged.
 
 Structure search needs complete, discrete rows, and X is never observed:
-each reading becomes its most probable state under eq. 2 (X_i = 1 when
-Pr(X_i = 1) > 1/2, that is |x_i| over 0.674 sigma_i), with the sigma of the
-row's gait. The CPTs of the structure found are then fitted on the readings
-themselves (:mod:`learning.em`), and structures are compared on held-out
-rows by :func:`held_out_log_likelihood`, the mean log Pr(Y, Z | x, gait)
-that model gives them.
+each reading becomes its most probable state under eq. 2
+(:func:`learning.base.most_probable_states`: X_i = 1 when Pr(X_i = 1) > 1/2,
+that is ``|x_i|`` over 0.674 sigma_i), with the sigma of the row's gait. The
+CPTs of the structure found are then fitted on the readings themselves
+(:mod:`learning.em`), and structures are compared on held-out rows by
+:meth:`learning.em.SoftEvidenceEM.score`, the mean log Pr(Y, Z | x, gait)
+that the fitted model gives them.
+
+:class:`StructureSearch` is an estimator like the other learners (a
+hyper-parameter constructor, ``fit(rows)``, the result in ``structure_``),
+so that every learner of :mod:`learning` is called one way; it predicts
+nothing itself.
 """
 
 from __future__ import annotations
 
 import pandas as pd
 from pgmpy.causal_discovery import ExpertKnowledge, HillClimbSearch
+from sklearn.base import BaseEstimator
 
-from falling_risk.evidence import probability_true
 from falling_risk.limits import GaitLimits
-from falling_risk.model import FallingRiskModel
 from falling_risk.structure import NetworkStructure
-from learning.em import SoftEvidenceEM
-
-
-def most_probable_states(rows: pd.DataFrame, limits: GaitLimits) -> pd.DataFrame:
-    """``rows`` with each measured reading replaced by its most probable X state (0/1) under eq. 2."""
-    p = probability_true(rows[list(limits.nodes)].to_numpy(dtype=float), limits.x_max_of(rows["gait"]) / 2)
-    return rows.assign(**{node: (p[:, i] > 0.5).astype(int) for i, node in enumerate(limits.nodes)})
+from learning.base import InvalidTrainingDataError, most_probable_states
 
 
 def allowed_edges(measured, factors, fall: str = "Z", gait: str = "gait") -> set[tuple[str, str]]:
-    """Every edge the layering permits: X -> Y, gait -> Y, Y -> Z, gait -> Z."""
+    """Every edge the layering permits: X -> Y, gait -> Y, Y -> Z, gait -> Z.
+
+    Parameters
+    ----------
+    measured : iterable of str
+        The measured nodes X.
+    factors : iterable of str
+        The factor nodes Y.
+    fall : str
+        The fall node Z.
+    gait : str
+        The gait node.
+
+    Returns
+    -------
+    set of tuple of str
+        Every permitted (parent, child) edge.
+
+    Examples
+    --------
+    >>> sorted(allowed_edges(("X1",), ("Y1",)))
+    [('X1', 'Y1'), ('Y1', 'Z'), ('gait', 'Y1'), ('gait', 'Z')]
+    """
     return ({(x, y) for x in measured for y in factors} | {(gait, y) for y in factors}
             | {(y, fall) for y in factors} | {(gait, fall)})
 
 
-def learn_structure(rows: pd.DataFrame, limits: GaitLimits, factors=("Y1", "Y2", "Y3"), *, scoring: str = "bdeu",
-                    max_indegree: int | None = 4) -> NetworkStructure:
-    """The layered structure of highest ``scoring`` on ``rows`` (readings, gait, labelled factors and Z).
+class StructureSearch(BaseEstimator):
+    """The layered structure of highest ``scoring`` on the training table.
 
     Parameters
     ----------
-    rows : pandas.DataFrame
-        One column per measured node of ``limits`` (raw readings), ``gait``
-        (names), every factor and ``Z`` (0/1).
     limits : GaitLimits
         The measured nodes and the sigma of eq. 3 per gait.
-    scoring : str
+    factors : tuple of str, default ("Y1", "Y2", "Y3")
+        The factor nodes; each must be labelled in the rows.
+    scoring : str, default "bdeu"
         A pgmpy discrete structure score: "bdeu", "k2", "bic-d", ...
-    max_indegree : int, optional
+    max_indegree : int or None, default 4
         At most this many parents per node (a CPT of Z with more grows as 2**n).
+
+    Attributes
+    ----------
+    structure_ : NetworkStructure
+        The structure found.
+
+    Examples
+    --------
+    >>> from falling_risk import paper_model
+    >>> hand_set = paper_model()
+    >>> rows = hand_set.network.simulate(20_000, seed=0, show_progress=False)  # X as states 0/1
+    >>> rows = rows.astype({n: int for n in rows.columns if n != "gait"}).astype({"gait": str})
+    >>> search = StructureSearch(hand_set.limits).fit(rows)  # states as readings: 1 is far over any sigma
+    >>> search.structure_ == hand_set.structure
+    True
     """
-    measured = tuple(limits.nodes)
-    missing = [c for c in (*measured, *factors, "Z", "gait") if c not in rows.columns]
-    if missing:
-        raise ValueError(f"rows: missing column(s) {missing}")
-    data = most_probable_states(rows, limits)[[*measured, *factors, "Z", "gait"]].astype(str)
-    search = HillClimbSearch(scoring_method=scoring, max_indegree=max_indegree, return_type="dag", show_progress=False,
-                             expert_knowledge=ExpertKnowledge(search_space=allowed_edges(measured, factors),
-                                                              required_edges=[("gait", "Z")]))
-    graph = search.fit(data).causal_graph_
-    order = (*measured, *factors, "Z", "gait")
-    parents = {node: tuple(sorted(graph.predecessors(node), key=order.index)) for node in (*factors, "Z")}
-    return NetworkStructure(measured=measured, factors=tuple(factors), parents=parents)
 
+    def __init__(self, limits: GaitLimits, factors: tuple[str, ...] = ("Y1", "Y2", "Y3"), *, scoring: str = "bdeu",
+                 max_indegree: int | None = 4):
+        self.limits = limits
+        self.factors = factors
+        self.scoring = scoring
+        self.max_indegree = max_indegree
 
-def held_out_log_likelihood(model: FallingRiskModel, rows: pd.DataFrame) -> float:
-    """Mean log Pr(Y, Z | x, gait) of ``rows`` under ``model`` (the factors' columns used if present)."""
-    return SoftEvidenceEM(model, max_iterations=0).fit(rows).log_likelihood_[0]
+    def fit(self, rows: pd.DataFrame) -> StructureSearch:
+        """Search the structures within the layers on ``rows``.
+
+        Parameters
+        ----------
+        rows : pandas.DataFrame
+            One column per measured node of ``limits`` (raw readings),
+            ``gait`` (names), every factor and ``Z`` (0/1).
+
+        Returns
+        -------
+        StructureSearch
+            The estimator itself.
+        """
+        measured, factors = tuple(self.limits.nodes), tuple(self.factors)
+        missing = [c for c in (*measured, *factors, "Z", "gait") if c not in rows.columns]
+        if missing:
+            raise InvalidTrainingDataError(f"rows: missing column(s) {missing}")
+        data = most_probable_states(rows, self.limits)[[*measured, *factors, "Z", "gait"]].astype(str)
+        search = HillClimbSearch(scoring_method=self.scoring, max_indegree=self.max_indegree, return_type="dag",
+                                 show_progress=False,
+                                 expert_knowledge=ExpertKnowledge(search_space=allowed_edges(measured, factors),
+                                                                  required_edges=[("gait", "Z")]))
+        graph = search.fit(data).causal_graph_
+        order = (*measured, *factors, "Z", "gait")
+        parents = {node: tuple(sorted(graph.predecessors(node), key=order.index)) for node in (*factors, "Z")}
+        self.structure_ = NetworkStructure(measured=measured, factors=factors, parents=parents)
+        return self

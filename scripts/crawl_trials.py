@@ -1,6 +1,6 @@
 """Multi-seed trials of the quadruped crawl (robot.gait.crawl) on flat ground, steps and rough boxes.
 
-Physics at 1 ms, the controller every 2 ms, falls from ``robot.falls`` judged
+Physics at 1 ms, the controller every 2 ms, falls from ``robot.episode.falls`` judged
 against the crawl's planned torso tilt. One process, one episode at a time.
 By default the robot starts in the transitions' default stance and crawls
 in the splayed one, as the gait switcher runs it. The seed draws the start
@@ -12,16 +12,19 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 
 import numpy as np
 
-from robot.course import Course
-from robot.falls import FallDetector
+from falling_risk.cli import Command, positive_float, run_standalone
+from falling_risk.progress import progress
+from robot.episode.falls import FallDetector
 from robot.gait.crawl import SPLAYED_STANCE, CrawlStance, CrawlWalker, stance_positions
-from robot.sensors import measured_zmp, torso_heading_rad, torso_pitch_roll_rad, torso_side_roll_rad
-from robot.simulation import Simulation, placed
-from robot.terrain import Flat, RoughGround, Steps, build_skeleton
+from robot.sim.course import Course
+from robot.sim.sensors import measured_zmp, torso_heading_rad, torso_pitch_roll_rad, torso_side_roll_rad
+from robot.sim.terrain import Flat, RoughGround, Steps, build_skeleton
+from robot.sim.world import Simulation, placed
 
 COURSES = {
     "flat": lambda seed: Course("flat", (Flat(3.0),), goal_m=3.0),
@@ -90,21 +93,26 @@ def trial(course: str, speed_mps: float, seed: int = 0, distance_m: float = 2.5,
     }
 
 
-def main(argv=None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("course", choices=sorted(COURSES))
-    parser.add_argument("--speed", type=float, default=0.025, help="[m/s]")
-    parser.add_argument("--seeds", type=int, nargs="+", default=[0])
-    parser.add_argument("--distance", type=float, default=2.5, help="COG travel to reach [m]")
-    parser.add_argument("--max-s", type=float, default=None, help="simulated time limit [s]")
+def _add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("course", choices=sorted(COURSES), help="where to crawl")
+    parser.add_argument("--speed", type=positive_float, default=0.025, help="commanded speed [m/s]")
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0], help="one trial per seed")
+    parser.add_argument("--distance", type=positive_float, default=2.5, help="COG travel to reach [m]")
+    parser.add_argument("--max-s", type=positive_float, default=None,
+                        help="simulated time limit [s] (default: 1.3 x distance / speed + 10 s)")
     parser.add_argument("--stance", choices=sorted(STANCES), default="splayed", help="the stance it crawls in")
     parser.add_argument("--start-stance", choices=sorted(STANCES), default="default", help="the stance it starts in")
-    args = parser.parse_args(argv)
-    for seed in args.seeds:
+
+
+def _run(args: argparse.Namespace) -> None:
+    for seed in progress(args.seeds, unit="trial", enabled=args.verbosity >= 0):
         result = trial(args.course, args.speed, seed, args.distance, args.max_s, stance=STANCES[args.stance],
                        start_stance=STANCES[args.start_stance])
         print(json.dumps(result | {"stance": args.stance, "start_stance": args.start_stance}), flush=True)
 
 
+COMMAND = Command("crawl_trials", __doc__.splitlines()[0], _add_arguments, _run,
+                  description="Prints one line of JSON per trial.")
+
 if __name__ == "__main__":
-    main()
+    sys.exit(run_standalone(COMMAND, "scripts/crawl_trials.py"))

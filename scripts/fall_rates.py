@@ -4,7 +4,7 @@ Each rough episode walks ``FLAT_BEFORE_M`` of flat ground, then ``--rough-m``
 of random low boxes (the paper's cushions) of a given height range, then flat
 ground to the goal, at a constant commanded speed; the seed draws the boxes
 and the sensor noise. Two more rows: 2.5 m of flat ground, and the paper's
-two 50 mm steps. A fall is whatever robot.falls reads off the physics.
+two 50 mm steps. A fall is whatever robot.episode.falls reads off the physics.
 
 Three rates per cell, because a slower walk takes more steps over the same
 ground (the step period is fixed, 1 s, so the step length is the speed):
@@ -15,19 +15,22 @@ ground (the step period is fixed, 1 s, so the step length is the speed):
 - falls within the first ``--window-steps`` steps on the boxes, the same
   walking time at every speed.
 
-Run: ``python scripts/fall_rates.py`` (10 seeds per cell, 1 m of boxes,
+Run: ``python scripts/fall_rates.py`` (``--help`` for the options; 10 seeds per cell, 1 m of boxes,
 0.04-0.16 m/s; about 25 min on 2 cores); it prints markdown tables and, as
 its last line, JSON.
 """
 
 import argparse
 import json
+import sys
 from concurrent.futures import ProcessPoolExecutor
 from itertools import product
 
-from robot.course import Course
+from falling_risk.cli import Command, positive_float, positive_int, run_standalone
+from falling_risk.progress import progress
 from robot.episode import EpisodeConfig, run_episode
-from robot.terrain import Flat, RoughGround, Steps
+from robot.sim.course import Course
+from robot.sim.terrain import Flat, RoughGround, Steps
 
 ROUGHNESS_M = {"2-5 mm": (0.002, 0.005), "4-8 mm": (0.004, 0.008), "8-12 mm": (0.008, 0.012),
                "12-16 mm": (0.012, 0.016)}
@@ -110,17 +113,21 @@ def print_tables(episodes, rough, speeds, window_steps: int) -> None:
     print("\n".join(table(episodes, [*rough, "all boxes"], speeds, lambda cell: per_step(cell, window_steps))))
 
 
-def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, default=10, help="seeds per rough-ground cell")
-    parser.add_argument("--other-seeds", type=int, default=10, help="seeds per flat and steps cell")
-    parser.add_argument("--rough-m", type=float, default=1.0, help="length of the boxes [m]")
-    parser.add_argument("--window-steps", type=int, default=12)
-    parser.add_argument("--speeds", type=float, nargs="+", default=SPEEDS_MPS, help="[m/s]")
-    parser.add_argument("--roughness", nargs="+", default=list(ROUGHNESS_M), choices=list(ROUGHNESS_M))
-    parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--tables-from", help="print the tables of an earlier run from its JSON line, run nothing")
-    args = parser.parse_args(argv)
+def _add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--seeds", type=positive_int, default=10, help="seeds per rough-ground cell")
+    parser.add_argument("--other-seeds", type=positive_int, default=10, help="seeds per flat and steps cell")
+    parser.add_argument("--rough-m", type=positive_float, default=1.0, help="length of the boxes [m]")
+    parser.add_argument("--window-steps", type=positive_int, default=12,
+                        help="falls within this many steps on the boxes are counted apart")
+    parser.add_argument("--speeds", type=positive_float, nargs="+", default=SPEEDS_MPS, help="commanded speeds [m/s]")
+    parser.add_argument("--roughness", nargs="+", default=list(ROUGHNESS_M), choices=list(ROUGHNESS_M),
+                        help="box height ranges")
+    parser.add_argument("--workers", type=positive_int, default=2, help="worker processes")
+    parser.add_argument("--tables-from", default=None,
+                        help="print the tables of an earlier run from the JSON line it printed last; run nothing")
+
+
+def _run(args: argparse.Namespace) -> None:
     rough = {name: ROUGHNESS_M[name] for name in args.roughness}
     if args.tables_from:
         with open(args.tables_from) as file:
@@ -131,10 +138,13 @@ def main(argv=None):
     jobs += [(name, course, speed, seed, args.rough_m, args.window_steps) for (name, course), speed, seed in
              product((("flat", flat_course()), ("50 mm steps", steps_course())), args.speeds, range(args.other_seeds))]
     with ProcessPoolExecutor(args.workers) as pool:
-        episodes = list(pool.map(episode, jobs))
+        episodes = list(progress(pool.map(episode, jobs), total=len(jobs), unit="episode",
+                                 enabled=args.verbosity >= 0))
     print_tables(episodes, rough, args.speeds, args.window_steps)
     print(json.dumps({"episodes": episodes}))
 
 
+COMMAND = Command("fall_rates", __doc__.splitlines()[0], _add_arguments, _run)
+
 if __name__ == "__main__":
-    main()
+    sys.exit(run_standalone(COMMAND, "scripts/fall_rates.py"))

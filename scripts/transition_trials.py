@@ -11,23 +11,26 @@ now and then: the support margin is reported both at every step and as the
 best over each 20 ms window (a limb counts as loaded if it was within the
 window).
 
-Usage: python scripts/transition_trials.py [--seeds 10] [--force-noise 2.0]
+Run ``python scripts/transition_trials.py --help`` for the options.
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 
 import numpy as np
 
-from robot.falls import FallDetector
+from falling_risk.cli import Command, non_negative_float, positive_int, run_standalone
+from falling_risk.progress import progress
+from robot.episode.falls import FallDetector
+from robot.episode.ground_truth import support_margin_m
 from robot.gait import transition
 from robot.gait.biped import BipedWalker
 from robot.gait.crawl import CrawlWalker, limb_normal_forces_n
-from robot.ground_truth import support_margin_m
-from robot.sensors import limb_vertical_forces_n, torso_pitch_roll_rad
-from robot.simulation import Simulation, placed
-from robot.terrain import Flat, Terrain, build_skeleton
+from robot.sim.sensors import limb_vertical_forces_n, torso_pitch_roll_rad
+from robot.sim.terrain import Flat, Terrain, build_skeleton
+from robot.sim.world import Simulation, placed
 
 WINDOW_STEPS = 20
 
@@ -76,19 +79,23 @@ def trial(to: str, seed: int, force_noise_n: float = 0.0) -> dict:
             "worst_segment": worst_segment, "final_loads_n": np.round(loads, 1).tolist()}
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, default=10)
-    parser.add_argument("--force-noise", type=float, default=2.0)
-    args = parser.parse_args()
-    for to in ("quadruped", "biped"):
-        for seed in range(args.seeds):
-            r = trial(to, seed, args.force_noise)
-            event = f"{r['event'].kind} at {r['event'].time_s:.2f} s: {r['event'].reason}" if r["event"] else "ok"
-            print(f"{to:9s} seed {seed:2d} {event:8s} {r['duration_s']:5.2f} s  margin min {r['min_margin_m']:+.3f} "
-                  f"windowed {r['min_window_margin_m']:+.3f} ({r['worst_segment']})  final loads "
-                  f"(LS RS LH RH) {r['final_loads_n']}", flush=True)
+def _add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--seeds", type=positive_int, default=10, help="trials per direction")
+    parser.add_argument("--force-noise", type=non_negative_float, default=2.0,
+                        help="Gaussian noise of every limb force reading [N]")
 
+
+def _run(args: argparse.Namespace) -> None:
+    trials = [(to, seed) for to in ("quadruped", "biped") for seed in range(args.seeds)]
+    for to, seed in progress(trials, unit="trial", enabled=args.verbosity >= 0):
+        r = trial(to, seed, args.force_noise)
+        event = f"{r['event'].kind} at {r['event'].time_s:.2f} s: {r['event'].reason}" if r["event"] else "ok"
+        print(f"{to:9s} seed {seed:2d} {event:8s} {r['duration_s']:5.2f} s  margin min {r['min_margin_m']:+.3f} "
+              f"windowed {r['min_window_margin_m']:+.3f} ({r['worst_segment']})  final loads "
+              f"(LS RS LH RH) {r['final_loads_n']}", flush=True)
+
+
+COMMAND = Command("transition_trials", __doc__.splitlines()[0], _add_arguments, _run)
 
 if __name__ == "__main__":
-    main()
+    sys.exit(run_standalone(COMMAND, "scripts/transition_trials.py"))

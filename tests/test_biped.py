@@ -3,12 +3,14 @@
 import numpy as np
 import pytest
 
-from robot.course import Course, load_course
-from robot.falls import FallDetector
+from robot.episode.falls import FallDetector
 from robot.gait.biped import BipedWalker
-from robot.sensors import torso_pitch_roll_rad
-from robot.simulation import Simulation
-from robot.terrain import Flat, RoughGround, build_skeleton
+from robot.sim.course import Course, load_course
+from robot.sim.sensors import torso_pitch_roll_rad
+from robot.sim.terrain import Flat, RoughGround, build_skeleton
+from robot.sim.world import Simulation
+
+pytestmark = pytest.mark.slow  # DART episodes
 
 
 def walk(speed_mps, seconds, course="flat", **walker_options):

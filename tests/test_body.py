@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from robot import body_spec
-from robot.body import ARM_JOINTS, LEG_JOINTS, LUMBAR_JOINTS, SIDES, build_robot, close_body_pairs
+from robot.sim import body_spec
+from robot.sim.body import ARM_JOINTS, LEG_JOINTS, LUMBAR_JOINTS, SIDES, build_robot, close_body_pairs
 
 
 @pytest.fixture(scope="module")

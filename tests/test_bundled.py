@@ -7,12 +7,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from falling_risk import InvalidMeasurementError, default_model, load_model, paper_model
-from falling_risk.bundled import DEFAULT_MODEL, HANDSET_MODEL
-from falling_risk.demo import DEFAULT_MEASUREMENTS, load_measurements, run
-from learning.conditions import CampaignConfig, load_campaign_config
+from falling_risk import GaitLimits, InvalidMeasurementError, default_model, load_model, paper_model
+from falling_risk.bundled import DEFAULT_MODEL, DEMO_MEASUREMENTS, HANDSET_MODEL
+from falling_risk.demo import load_measurements, run
+from learning.campaign.conditions import CampaignConfig, load_campaign_config
 
 ROOT = Path(__file__).resolve().parent.parent
+COLUMNS = GaitLimits.paper().columns
 
 
 def test_default_model_is_learned_from_the_bundled_default_campaign_with_its_report():
@@ -43,7 +44,7 @@ def test_bundled_sequence_is_what_its_script_writes(tmp_path):
     script = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(script)
     script.main(tmp_path / "walk.csv")
-    assert (tmp_path / "walk.csv").read_text() == DEFAULT_MEASUREMENTS.read_text()
+    assert (tmp_path / "walk.csv").read_text() == DEMO_MEASUREMENTS.read_text()
 
 
 def test_demo_writes_a_plot_and_a_summary(tmp_path):
@@ -56,7 +57,7 @@ def test_demo_writes_a_plot_and_a_summary(tmp_path):
 
 def test_steps_ahead_in_the_demo_sequence_raise_the_handset_biped_risk():
     model = load_model(HANDSET_MODEL)
-    time_s, x = load_measurements(DEFAULT_MEASUREMENTS, 6)
+    time_s, x = load_measurements(DEMO_MEASUREMENTS, COLUMNS)
     s = model.risk_batch(x, on_missing="worst_case")
     flat, steps = (time_s < 5), (time_s >= 13) & (time_s < 16)
     assert s[steps, 0].min() > 0.5 > s[flat, 0].max()
@@ -64,16 +65,19 @@ def test_steps_ahead_in_the_demo_sequence_raise_the_handset_biped_risk():
 
 
 def test_half_written_sequence_is_rejected(tmp_path):
-    text = DEFAULT_MEASUREMENTS.read_text()
+    text = DEMO_MEASUREMENTS.read_text()
     (tmp_path / "cut.csv").write_text(text[: len(text) // 2])
     with pytest.raises(InvalidMeasurementError, match="ends mid-row"):
-        load_measurements(tmp_path / "cut.csv", 6)
+        load_measurements(tmp_path / "cut.csv", COLUMNS)
 
 
-def test_sequence_with_missing_column_or_bad_time_is_rejected(tmp_path):
-    (tmp_path / "a.csv").write_text("time_s,x1,x2\n0,0,0\n")
-    with pytest.raises(InvalidMeasurementError, match=r"missing columns \['x3'"):
-        load_measurements(tmp_path / "a.csv", 6)
-    (tmp_path / "b.csv").write_text("time_s,x1,x2,x3,x4,x5,x6\n0,0,0,0,0,0,0\n0,0,0,0,0,0,0\n")
-    with pytest.raises(InvalidMeasurementError, match="strictly increasing"):
-        load_measurements(tmp_path / "b.csv", 6)
+@pytest.mark.parametrize("content, message", [
+    (b"time_s,x1,x2\n0,0,0\n", r"missing columns \['x3'"),
+    (b"time_s,x1,x2,x3,x4,x5,x6\n0,0,0,0,0,0,0\n0,0,0,0,0,0,0\n", "strictly increasing"),
+    (b"time_s,x1,x2,x3,x4,x5,x6\n0,0,0,zero,0,0,0\n", r"column 'x3' row 0: 'zero' is not a number"),
+    (b"time_s,x1\n\xff\xfe,0\n", "not a readable CSV"),
+], ids=["missing column", "time not increasing", "not a number", "not UTF-8"])
+def test_a_bad_sequence_is_refused_naming_what_is_wrong(tmp_path, content, message):
+    (tmp_path / "bad.csv").write_bytes(content)
+    with pytest.raises(InvalidMeasurementError, match=message):
+        load_measurements(tmp_path / "bad.csv", COLUMNS)

@@ -14,9 +14,17 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from learning.campaign import (MANIFEST, CampaignMismatchError, batch_path, load_logs, load_manifest,
-                               run_campaign, run_conditions)
-from learning.conditions import CampaignConfig, InvalidCampaignError, episode_conditions, load_campaign_config
+from falling_risk.bundled import bundled_path
+from learning.campaign.conditions import CampaignConfig, InvalidCampaignError, episode_conditions, load_campaign_config
+from learning.campaign.runner import (
+    MANIFEST,
+    CampaignMismatchError,
+    batch_path,
+    load_logs,
+    load_manifest,
+    run_campaign,
+    run_conditions,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 #: Six 1 s episodes, two to a batch: three batch files.
@@ -53,6 +61,7 @@ def test_conditions_are_a_pure_function_of_config_and_index():
     assert len(b.pushes) == 2 and all(200 <= (p.force_n[0] ** 2 + p.force_n[1] ** 2) ** 0.5 <= 300 for p in b.pushes)
 
 
+@pytest.mark.slow
 def test_the_tiny_campaign_draws_every_terrain_both_gaits_speed_changes_and_pushes():
     drawn = [episode_conditions(SHORT, i) for i in range(SHORT.episodes)]
     many = [episode_conditions(SHORT.updated({"episodes": 60}), i) for i in range(60)]
@@ -85,6 +94,7 @@ def test_a_campaign_file_error_names_the_file(tmp_path):
         CampaignConfig.from_toml(path)
 
 
+@pytest.mark.slow
 def test_a_campaign_writes_one_parquet_file_per_batch_and_a_manifest(local_run):
     out, manifest = local_run
     assert sorted(p.name for p in out.glob("batch-*.parquet")) == [f"batch-0000{b}.parquet" for b in range(3)]
@@ -99,6 +109,7 @@ def test_a_campaign_writes_one_parquet_file_per_batch_and_a_manifest(local_run):
     assert summary["outcome"] == manifest.loc[3, "outcome"]
 
 
+@pytest.mark.slow
 def test_a_dask_cluster_runs_the_same_campaign(local_run, tmp_path):
     distributed = pytest.importorskip("distributed")
     config = SHORT.updated({"episodes": 4})
@@ -109,12 +120,14 @@ def test_a_dask_cluster_runs_the_same_campaign(local_run, tmp_path):
     _same_logs(logs, local[local["episode"] < 4])
 
 
+@pytest.mark.slow
 def test_another_config_in_the_same_directory_is_refused_naming_what_differs(local_run):
     out, _ = local_run
     with pytest.raises(CampaignMismatchError, match=r"2 key\(s\) differ.*duration_s: 1.0 != 2.0; seed: 0 != 7"):
         run_campaign(SHORT.updated({"duration_s": 2.0, "seed": 7}), out)
 
 
+@pytest.mark.slow
 def test_a_finished_campaign_runs_nothing_again(local_run):
     out, manifest = local_run
     before = {p: p.stat().st_mtime_ns for p in out.glob("batch-*.parquet")}
@@ -128,12 +141,12 @@ def _must_not_run(conditions):
 
 
 def _start_campaign(tmp_path, workers: int) -> tuple[subprocess.Popen, Path, Path]:
-    """``python -m learning.campaign`` on the tiny campaign cut to 1 s episodes; return once batch 0 is written."""
+    """``falling-risk campaign`` on the tiny campaign cut to 1 s episodes; return once batch 0 is written."""
     config = tmp_path / "short.toml"
-    config.write_text((ROOT / "data" / "campaigns" / "tiny.toml").read_text().replace("duration_s = 2.0",
+    config.write_text(bundled_path("campaigns", "tiny.toml").read_text().replace("duration_s = 2.0",
                                                                                      "duration_s = 1.0"))
     out = tmp_path / "out"
-    process = subprocess.Popen([sys.executable, "-m", "learning.campaign", str(config), "--out", str(out),
+    process = subprocess.Popen([sys.executable, "-m", "falling_risk", "campaign", str(config), "--out", str(out),
                                 "--workers", str(workers)], cwd=ROOT, start_new_session=True,
                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     deadline = time.monotonic() + 60
@@ -144,6 +157,7 @@ def _start_campaign(tmp_path, workers: int) -> tuple[subprocess.Popen, Path, Pat
     return process, config, out
 
 
+@pytest.mark.slow
 def test_a_killed_campaign_resumes_without_losing_or_duplicating_an_episode(tmp_path):
     process, config, out = _start_campaign(tmp_path, workers=1)
     os.killpg(process.pid, signal.SIGKILL)  # the campaign and its worker, mid-way
@@ -155,6 +169,7 @@ def test_a_killed_campaign_resumes_without_losing_or_duplicating_an_episode(tmp_
     assert batch_path(out, 0).read_bytes() == first  # kept, not run again
 
 
+@pytest.mark.slow
 def test_a_terminated_campaign_leaves_no_worker_behind(tmp_path):
     psutil = pytest.importorskip("psutil")
     process, _, _ = _start_campaign(tmp_path, workers=2)
@@ -177,6 +192,7 @@ def _dies_once(marker: Path, conditions):
     return run_conditions(conditions)
 
 
+@pytest.mark.slow
 def test_a_worker_dying_is_replaced_and_its_episodes_run_again(tmp_path):
     marker = tmp_path / "died"
     run_campaign(SHORT, tmp_path / "out", workers=2, run=functools.partial(_dies_once, marker))
@@ -222,7 +238,7 @@ class _InProcess(Executor):
 
 
 def test_model_errors_are_drawn_into_the_simulated_body_only():
-    from robot.body import BodyErrors, apply_body_errors, build_robot
+    from robot.sim.body import BodyErrors, apply_body_errors, build_robot
     config = load_campaign_config("default")
     errors = [episode_conditions(config, i).body_errors for i in range(20)]
     assert all(0.9 <= e.mass_scale <= 1.1 and 0.7 <= e.servo_gain_scale <= 1.3 for e in errors)

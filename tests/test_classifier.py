@@ -4,15 +4,13 @@ import pickle
 
 import numpy as np
 import pytest
+from learning_data import MEASURED, MODEL, sampled_rows
 from sklearn.metrics import roc_auc_score
 from sklearn.model_selection import cross_val_score
 from sklearn.utils.estimator_checks import parametrize_with_checks
 
-from falling_risk import paper_model
 from learning.classifier import FallingRiskClassifier
-from test_em import MEASURED, sampled_rows
 
-MODEL = paper_model()
 SYMMETRIC = ("eq. 2 reads each feature as |x_i|: the check's blobs, centred on 0, lie on either side of it and "
              "are the same evidence")
 

@@ -4,10 +4,14 @@ import pandas as pd
 import pytest
 
 from falling_risk import paper_model
-from robot.closed_loop import locomotion_policy, main, plot_fig10
-from robot.course import Course
+from falling_risk.cli import main
 from robot.episode import EpisodeConfig, run_episode
-from robot.terrain import Flat, Steps
+from robot.episode.closed_loop import locomotion_policy
+from robot.episode.plots import plot_fig10
+from robot.sim.course import Course
+from robot.sim.terrain import Flat, Steps
+
+pytestmark = pytest.mark.slow  # DART episodes
 
 STEP_X_M = 1.2
 
@@ -46,12 +50,12 @@ def test_fig10_is_written(towards_a_step, tmp_path):
 
 def test_an_unknown_strategy_is_named():
     with pytest.raises(SystemExit):
-        main(["--strategy", "random"])
+        main(["course", "--strategy", "random"])
 
 
 def test_a_parameter_file_sets_the_locomotion_parameters(tmp_path):
     (tmp_path / "slow.toml").write_text("initial_speed_mps = { biped = 0.06, quadruped = 0.02 }\n")
-    main(["--course", "flat", "--duration", "0.5", "--params", str(tmp_path / "slow.toml"),
+    main(["course", "--course", "flat", "--duration", "0.5", "--params", str(tmp_path / "slow.toml"),
           "--out", str(tmp_path / "run")])
     first = pd.read_parquet(tmp_path / "run" / "decisions.parquet")["speed_cmd_mps"].iloc[0]
     assert abs(first - 0.06) <= 0.06 / 16 + 1e-12  # one speed step (Table I's default would start at 0.08)

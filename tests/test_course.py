@@ -8,8 +8,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from robot.course import Course, InvalidCourseError, bundled_courses, load_course
-from robot.terrain import Bumps, Flat, RoughGround, Slope, Steps
+from robot.sim.course import Course, InvalidCourseError, bundled_courses, load_course
+from robot.sim.terrain import Bumps, Flat, RoughGround, Slope, Steps
 
 
 def test_bundled_courses_load_and_reach_their_goal():

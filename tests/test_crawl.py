@@ -4,8 +4,7 @@ import dartpy as dart
 import numpy as np
 import pytest
 
-from robot.body import build_robot
-from robot.falls import FallDetector
+from robot.episode.falls import FallDetector
 from robot.gait.crawl import (
     CYCLE,
     LIMBS,
@@ -17,7 +16,7 @@ from robot.gait.crawl import (
     limb_normal_forces_n,
     stance_positions,
 )
-from robot.kinematics import (
+from robot.gait.kinematics import (
     arm_forward_kinematics,
     arm_inverse_kinematics,
     rotation_x,
@@ -25,9 +24,10 @@ from robot.kinematics import (
     rotation_z,
 )
 from robot.gait.switcher import GaitSwitcher
-from robot.sensors import torso_heading_rad, torso_pitch_roll_rad, torso_side_roll_rad
-from robot.simulation import Simulation, placed
-from robot.terrain import Flat, Terrain, build_skeleton
+from robot.sim.body import build_robot
+from robot.sim.sensors import torso_heading_rad, torso_pitch_roll_rad, torso_side_roll_rad
+from robot.sim.terrain import Flat, Terrain, build_skeleton
+from robot.sim.world import Simulation, placed
 
 FALLS = FallDetector()  # judged against the crawl's planned torso tilt (CrawlReference.torso_tilt_rad)
 
@@ -167,12 +167,14 @@ def test_decision_points_come_every_half_stride():
             walker.set_speed(bad)
 
 
+@pytest.mark.slow
 def test_the_crawl_stays_up_and_moves_forward(flat_crawl):
     event, trace = flat_crawl
     assert event is None
     assert trace[-1][2][0] - trace[0][2][0] > 0.15  # 12 s at 0.025 m/s, less the start
 
 
+@pytest.mark.slow
 def test_it_goes_through_the_six_phases_in_order(flat_crawl):
     _, trace = flat_crawl
     phases = [reference.phase for reference, *_ in trace]
@@ -181,6 +183,7 @@ def test_it_goes_through_the_six_phases_in_order(flat_crawl):
     assert tuple(order[start:start + len(CYCLE)]) == CYCLE
 
 
+@pytest.mark.slow
 def test_decision_points_have_all_four_limbs_down(flat_crawl):
     _, trace = flat_crawl
     decisions = [reference for reference, *_ in trace if reference.is_double_support]
@@ -188,6 +191,7 @@ def test_decision_points_have_all_four_limbs_down(flat_crawl):
     assert all(reference.swing is None for reference in decisions)
 
 
+@pytest.mark.slow
 def test_the_limbs_carry_the_weight(flat_crawl):
     _, trace = flat_crawl
     weight_n = build_robot().skeleton.getMass() * 9.81
@@ -198,6 +202,7 @@ def test_the_limbs_carry_the_weight(flat_crawl):
 @pytest.mark.xfail(reason="open problem: the contact solver's impulses alternate between limbs from one 1 ms step "
                           "to the next, and even the 20 ms-filtered loads leave a limb near 0 N now and then",
                    strict=False)
+@pytest.mark.slow
 def test_every_supporting_limb_is_loaded(flat_crawl):
     _, trace = flat_crawl
     for reference, loads, *_ in trace[50:]:
@@ -205,6 +210,7 @@ def test_every_supporting_limb_is_loaded(flat_crawl):
             assert min(loads[limb] for limb in reference.stance) > 10.0
 
 
+@pytest.mark.slow
 def test_averaged_over_100_ms_every_limb_carries_load_through_most_of_the_cog_shifts(flat_crawl):
     # What the load control achieves despite the solver's 1 ms chatter (the check above is the open one).
     _, trace = flat_crawl
@@ -215,6 +221,7 @@ def test_averaged_over_100_ms_every_limb_carries_load_through_most_of_the_cog_sh
     assert (averaged[shifts].min(axis=1) > 10.0).mean() > 0.45  # 0.52 here; 0.24 with the gain 100 times lower
 
 
+@pytest.mark.slow
 def test_a_stop_ends_standing_in_the_nominal_stance_and_a_speed_starts_again(stop_and_go):
     event, trace = stop_and_go
     assert event is None
@@ -257,6 +264,7 @@ def test_the_heading_reads_the_yaw_of_a_pitched_trunk():
         assert torso_heading_rad(robot) == pytest.approx(yaw, abs=1e-9)
 
 
+@pytest.mark.slow
 def test_the_crawl_changes_into_the_splayed_stance_and_turns_back_onto_the_course(into_splayed):
     event, trace = into_splayed
     assert event is None
@@ -270,6 +278,7 @@ def test_the_crawl_changes_into_the_splayed_stance_and_turns_back_onto_the_cours
     assert trace[-1][2][0] - trace[0][2][0] > 0.1
 
 
+@pytest.mark.slow
 def test_a_splayed_crawl_returns_to_the_default_stance_to_stop(back_and_stop):
     event, trace = back_and_stop
     assert event is None
@@ -281,6 +290,7 @@ def test_a_splayed_crawl_returns_to_the_default_stance_to_stop(back_and_stop):
     assert width == pytest.approx(2 * CrawlStance().sole_y_m, abs=0.03)
 
 
+@pytest.mark.slow
 def test_the_switcher_crawls_splayed_and_returns_to_the_transition_stance_before_a_switch():
     robot = build_robot()
     switcher = GaitSwitcher(robot, "quadruped")

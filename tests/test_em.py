@@ -3,72 +3,64 @@
 import numpy as np
 import pandas as pd
 import pytest
-
-from falling_risk import paper_model
-from falling_risk.evidence import probability_true
-from falling_risk.network import conditional_true, node_states
-from learning.em import SoftEvidenceEM
-from learning.parameters import InvalidTrainingDataError
+from learning_data import MODEL, STRUCTURE, flat_model, sampled_rows
 from random_models import random_measurements, random_model
 
-MODEL = paper_model()
-STRUCTURE = MODEL.structure
-MEASURED = list(STRUCTURE.measured)
+from falling_risk.network import conditional_true, node_states
+from learning.base import InvalidTrainingDataError
+from learning.em import SoftEvidenceEM
+
+STATES = node_states(STRUCTURE, MODEL.gaits)
 
 
-def sampled_rows(n_rows, seed=0, model=MODEL):
-    """Rows drawn from ``model`` itself: x, then X from eq. 2, Y and Z from the CPTs."""
-    rng = np.random.default_rng(seed)
-    gaits = model.gaits
-    gait = rng.integers(0, len(gaits), n_rows)
-    x = np.abs(rng.normal(0.0, 1.0, (n_rows, len(MEASURED)))) * np.stack([model.limits.sigma(g) for g in gaits])[gait]
-    states = node_states(STRUCTURE, gaits)
-    value = {"gait": gait}
-    p = probability_true(x, np.stack([model.limits.sigma(g) for g in gaits])[gait])
-    for i, node in enumerate(MEASURED):
-        value[node] = (rng.random(n_rows) < p[:, i]).astype(int)
-    for node in (*STRUCTURE.factors, STRUCTURE.fall):
-        table = conditional_true(model.network, node, STRUCTURE.parents_of(node), states)
-        value[node] = (rng.random(n_rows) < table[tuple(value[q] for q in STRUCTURE.parents_of(node))]).astype(int)
-    rows = pd.DataFrame(x, columns=MEASURED).assign(gait=np.array(gaits)[gait], Z=value["Z"])
-    return rows.assign(**{y: value[y] for y in STRUCTURE.factors})
+def p_true(model, node):
+    return conditional_true(model.network, node, STRUCTURE.parents_of(node), STATES)
 
 
-def uniform_model():
-    shapes = {node: tuple(2 if p != "gait" else len(MODEL.gaits) for p in STRUCTURE.parents_of(node))
-              for node in (*STRUCTURE.factors, STRUCTURE.fall)}
-    return type(MODEL).from_tables(STRUCTURE, MODEL.limits, {n: np.full(s, 0.3) for n, s in shapes.items()},
-                                   cpt_source="test")
+def own_gait_risk(model, rows):
+    gait = np.array([model.gaits.index(g) for g in rows["gait"]])
+    return model.risk_batch(rows[list(model.structure.measured)].to_numpy())[np.arange(len(rows)), gait]
 
 
 def test_the_e_step_gives_the_cores_own_falling_risk():
     rows = sampled_rows(500, seed=1)
     em = SoftEvidenceEM(MODEL, max_iterations=0).fit(rows)
-    gait = np.array([MODEL.gaits.index(g) for g in rows["gait"]])
-    core = MODEL.risk_batch(rows[MEASURED].to_numpy())[np.arange(len(rows)), gait]
-    assert np.allclose(em.predict_risk(rows), core, atol=1e-12)
+    core = own_gait_risk(MODEL, rows)
+    falls = rows.drop(columns=list(STRUCTURE.factors)).assign(Z=1)  # log Pr(Z = 1 | x, gait) by the E-step's sums
+    assert np.allclose(np.exp(em.score_samples(falls)), core, atol=1e-12)
+    np.testing.assert_array_equal(em.predict_proba(rows)[:, 1], core)  # predictions are the core's own
+    assert em.score(rows) == pytest.approx(em.log_likelihood_[0], abs=1e-15)  # score: the fitted model's likelihood
 
 
 def test_with_labelled_factors_em_recovers_the_model_the_rows_came_from():
     rows = sampled_rows(10000, seed=2)
-    em = SoftEvidenceEM(uniform_model(), max_iterations=40).fit(rows)  # largest error 0.03 after 40 iterations
-    states = node_states(STRUCTURE, MODEL.gaits)
+    em = SoftEvidenceEM(flat_model(), max_iterations=40).fit(rows)  # largest error 0.03 after 40 iterations
     for node in (*STRUCTURE.factors, STRUCTURE.fall):
-        truth = conditional_true(MODEL.network, node, STRUCTURE.parents_of(node), states)
-        fitted = conditional_true(em.model_.network, node, STRUCTURE.parents_of(node), states)
-        assert np.abs(fitted - truth).max() < 0.08, node
+        assert np.abs(p_true(em.model_, node) - p_true(MODEL, node)).max() < 0.08, node
     assert np.all(np.diff(em.log_likelihood_) > -1e-9)  # EM never loses likelihood
 
 
 def test_with_latent_factors_the_likelihood_rises_and_the_risk_moves_to_the_truth():
     rows = sampled_rows(5000, seed=3).drop(columns=list(STRUCTURE.factors))
-    em = SoftEvidenceEM(uniform_model(), max_iterations=30).fit(rows)
+    em = SoftEvidenceEM(flat_model(), max_iterations=30).fit(rows)
     assert np.all(np.diff(em.log_likelihood_) > -1e-9)
     assert em.log_likelihood_[-1] > em.log_likelihood_[0] + 0.01
-    gait = np.array([MODEL.gaits.index(g) for g in rows["gait"]])
-    truth = MODEL.risk_batch(rows[MEASURED].to_numpy())[np.arange(len(rows)), gait]
-    start = SoftEvidenceEM(uniform_model(), max_iterations=0).fit(rows).predict_risk(rows)
-    assert np.abs(em.predict_risk(rows) - truth).mean() < 0.5 * np.abs(start - truth).mean()
+    truth = own_gait_risk(MODEL, rows)
+    start = own_gait_risk(flat_model(), rows)
+    assert np.abs(em.predict_proba(rows)[:, 1] - truth).mean() < 0.5 * np.abs(start - truth).mean()
+
+
+def test_with_latent_factors_a_factor_whose_states_are_swapped_fits_exactly_as_well():
+    # Y1 turned over (its CPT 1 - p, Z's table flipped along Y1): the same Pr(Z | x, gait), so (x, gait, Z) cannot
+    # tell the two apart, and EM keeps the meaning its start gives the factor.
+    tables = {node: p_true(MODEL, node) for node in (*STRUCTURE.factors, STRUCTURE.fall)}
+    tables.update(Y1=1.0 - tables["Y1"], Z=np.flip(tables["Z"], axis=STRUCTURE.parents_of("Z").index("Y1")))
+    swapped = type(MODEL).from_tables(STRUCTURE, MODEL.limits, tables, cpt_source="test")
+    rows = sampled_rows(10000, seed=5).drop(columns=list(STRUCTURE.factors))
+    fits = [SoftEvidenceEM(start, max_iterations=30).fit(rows) for start in (MODEL, swapped)]
+    np.testing.assert_allclose(fits[0].log_likelihood_, fits[1].log_likelihood_, rtol=0, atol=1e-14)
+    np.testing.assert_allclose(p_true(fits[0].model_, "Y1"), 1.0 - p_true(fits[1].model_, "Y1"), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(fits[0].predict_proba(rows), fits[1].predict_proba(rows), rtol=0, atol=1e-14)
 
 
 @pytest.mark.parametrize("change, match", [
@@ -83,6 +75,15 @@ def test_bad_rows_are_refused_by_name(change, match):
         SoftEvidenceEM(MODEL, max_iterations=1).fit(change(sampled_rows(50)))
 
 
+def test_the_constructor_keeps_its_parameters_and_fit_checks_them():
+    em = SoftEvidenceEM(MODEL, max_iterations=-1, prior="BDeu")
+    assert em.get_params()["max_iterations"] == -1 and em.get_params()["prior"] == "BDeu"
+    with pytest.raises(ValueError, match="max_iterations"):
+        em.fit(sampled_rows(50))
+    with pytest.raises(ValueError, match="prior: expected one of"):
+        em.set_params(max_iterations=1).fit(sampled_rows(50))
+
+
 @pytest.mark.parametrize("seed", range(12))
 def test_on_random_structures_the_e_step_is_the_cores_risk(seed):
     # Factors that share measured parents, have none, or do not reach Z; one to three gaits.
@@ -92,4 +93,4 @@ def test_on_random_structures_the_e_step_is_the_cores_risk(seed):
     core = model.risk_batch(x)[np.arange(200), np.arange(200) % len(model.gaits)]
     rows = pd.DataFrame(x, columns=list(model.structure.measured)).assign(gait=gaits, Z=(core > 0.5).astype(int))
     em = SoftEvidenceEM(model, max_iterations=0).fit(rows)  # (random CPTs hold 0s and 1s: Z a possible label)
-    assert np.allclose(em.predict_risk(rows), core, atol=1e-12)
+    assert np.allclose(np.exp(em.score_samples(rows.assign(Z=1))), core, atol=1e-12)

@@ -8,8 +8,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import quad
 
-from falling_risk import GaitLimits, InvalidMeasurementError, InvalidModelError, Measurement
+from falling_risk import (FallingRiskModel, GaitLimits, InvalidMeasurementError, InvalidModelError, Measurement,
+                          NetworkStructure)
 from falling_risk.evidence import probability_true
+from falling_risk.limits import X_MAX_MIN
 
 
 @settings(max_examples=50, deadline=None)
@@ -41,12 +43,37 @@ def test_sign_of_a_reading_does_not_matter(model):
     np.testing.assert_array_equal(model.evidence(x), model.evidence(-x))
 
 
-@pytest.mark.parametrize("bad", [0.0, -0.05, float("nan"), float("inf")])
-def test_x_max_must_be_positive_and_finite(bad):
+def _limits_with_x3(bad):
     x_max = dict(GaitLimits.paper().x_max)
     x_max["quadruped"] = (*x_max["quadruped"][:2], bad, *x_max["quadruped"][3:])
-    with pytest.raises(InvalidModelError, match=r"x_max\['quadruped'\]\[X3\]"):
-        GaitLimits(GaitLimits.paper().measurements, x_max)
+    return GaitLimits(GaitLimits.paper().measurements, x_max)
+
+
+@pytest.mark.parametrize("bad", [0.0, -0.05, float("nan"), float("inf"), 1e-310, 10**400])
+def test_x_max_must_be_positive_finite_and_normal(bad):
+    with pytest.raises(InvalidModelError, match=r"x_max\['quadruped'\]\[X3\] must be positive and finite"):
+        _limits_with_x3(bad)
+
+
+@pytest.mark.parametrize("bad", [True, np.True_, "0.05", None])
+def test_x_max_must_be_a_number_not_a_bool_or_a_string(bad):
+    with pytest.raises(InvalidModelError, match=rf"x_max\['quadruped'\]\[X3\] must be a number, got {bad!r}"):
+        _limits_with_x3(bad)
+
+
+@pytest.mark.parametrize("x_max", [X_MAX_MIN, 1e308])
+def test_extreme_x_max_still_gives_finite_evidence_and_risk(x_max):
+    structure = NetworkStructure(measured=("X1",), factors=("Y1",), parents={"Y1": ("X1",), "Z": ("Y1",)})
+    limits = GaitLimits((Measurement("X1", "q", "m"),), {"only": (x_max,)})
+    model = FallingRiskModel.from_tables(
+        structure, limits, {"Y1": np.array([0.1, 0.9]), "Z": np.array([0.2, 0.7])}, cpt_source="test"
+    )
+    x = np.array([[0.0], [1e-300], [1.0], [1e300], [np.nan]])
+    with np.errstate(over="ignore"):  # |x| / sigma may overflow to inf, where erf is 1
+        p = model.evidence(x, on_missing="worst_case")[:, 0, 0]
+        s = model.risk_batch(x, on_missing="worst_case")[:, 0]
+    assert np.isfinite(p).all() and np.isfinite(s).all()
+    assert p[0] == 0.0 and p[-1] == 1.0
 
 
 def test_x_max_needs_one_value_per_measured_node():
@@ -76,7 +103,11 @@ def test_non_finite_reading_is_an_error_naming_node_and_row(model, bad):
 
 def test_non_numeric_measurements_are_rejected(model):
     with pytest.raises(InvalidMeasurementError, match="not numeric"):
-        model.risk(["a"] * 6)
+        model.risk(["a"] * 6)  # more in test_hostile_model_files.py
+
+
+def test_integer_readings_are_numbers(model):
+    assert model.risk([0] * 6) == model.risk([0.0] * 6)
 
 
 def test_a_single_measured_node_works():

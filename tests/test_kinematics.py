@@ -5,12 +5,21 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from robot.body_spec import ANKLE_HEIGHT_M, HIP_DROP_M, HIP_OFFSET_Y_M, LEG_LENGTH_M, SHANK_LENGTH_M, THIGH_LENGTH_M
-from robot.gait.lipm import LipmWalkPlanner
-from robot.kinematics import (
-    COG_ABOVE_PELVIS_M, LEGS, hip_position_m, knee_for_pelvis_height_rad, leg_forward_kinematics,
-    leg_inverse_kinematics, pelvis_height_m, pelvis_position_for_cog_m, rotation_x, rotation_y, rotation_z,
+from robot.gait.kinematics import (
+    COG_ABOVE_PELVIS_M,
+    LEGS,
+    hip_position_m,
+    knee_for_pelvis_height_rad,
+    leg_forward_kinematics,
+    leg_inverse_kinematics,
+    pelvis_height_m,
+    pelvis_position_for_cog_m,
+    rotation_x,
+    rotation_y,
+    rotation_z,
 )
+from robot.gait.lipm import LipmWalkPlanner
+from robot.sim.body_spec import ANKLE_HEIGHT_M, HIP_DROP_M, HIP_OFFSET_Y_M, LEG_LENGTH_M, SHANK_LENGTH_M, THIGH_LENGTH_M
 
 STAND_M = np.array([0.0, 0.0, pelvis_height_m(0.0)])
 

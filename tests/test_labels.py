@@ -4,7 +4,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from learning.labels import SPLITS, fall_labels, split_by_episode
+from learning.campaign.labels import SPLITS, fall_labels, split_by_episode
 
 
 def episode_log(seconds=10.0, fall_at_s=None, transition=(None, None)):
@@ -74,7 +74,7 @@ def test_splits_are_by_episode_in_the_fractions_and_repeatable():
 
 def test_factors_are_labelled_against_the_x_max_of_each_rows_gait():
     from falling_risk import GaitLimits
-    from learning.labels import factor_labels
+    from learning.campaign.labels import factor_labels
     limits = GaitLimits.paper()
     biped, quadruped = (dict(zip(limits.nodes, limits.x_max[g])) for g in ("biped", "quadruped"))
     rows = pd.DataFrame({

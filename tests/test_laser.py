@@ -7,10 +7,10 @@ import dartpy as dart
 import numpy as np
 import pytest
 
-from robot import body_spec as spec
-from robot.course import load_course
-from robot.laser import LaserRangeFinder, sensor_pose, terrain_ahead
-from robot.terrain import Flat, RoughGround, Slope, Steps, Terrain, build_skeleton
+from robot.sim import body_spec as spec
+from robot.sim.course import load_course
+from robot.sim.laser import LaserRangeFinder, sensor_pose, terrain_ahead
+from robot.sim.terrain import Flat, RoughGround, Slope, Steps, Terrain, build_skeleton
 
 LASER_HEIGHT_M = spec.standing_height_m() - spec.HEAD.size_m[2] / 2  # the head's centre, standing
 AHEAD_M = np.arange(0.1, 1.75, 0.05)  # where the next steps land, from the robot

@@ -6,8 +6,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial import ConvexHull
 
-from robot.body_spec import SOLE
 from robot.gait.lipm import LipmWalkPlanner
+from robot.sim.body_spec import SOLE
 
 PLANNER = LipmWalkPlanner()
 T_SS, T_DS, T = PLANNER.single_support_s, PLANNER.double_support_s, PLANNER.step_period_s

@@ -271,9 +271,9 @@ def test_layer_is_finite_deterministic_and_keeps_the_speed_in_range(params, data
 
 
 def test_the_fig5_script_writes_a_png_and_the_region_bounds(tmp_path, capsys):
-    from robot.locomotion.analysis import main
+    from falling_risk.cli import main
 
-    main(["--out", str(tmp_path / "fig5.png")])
+    assert main(["fig5", "--out", str(tmp_path / "fig5.png")]) == 0
     assert (tmp_path / "fig5.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     printed = capsys.readouterr().out
     assert "region (i) stable" in printed and "region (iii) unstable" in printed

@@ -1,11 +1,13 @@
 """The public API of FallingRiskModel, and the sensor-dropout behaviour."""
 
+from itertools import product
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from falling_risk import InvalidMeasurementError, paper_model
+from falling_risk import FallingRiskModel, InvalidMeasurementError, paper_model
 from falling_risk.handset import noisy_or
 
 from random_models import random_measurements, random_model
@@ -13,16 +15,20 @@ from random_models import random_measurements, random_model
 NOMINAL = [0.01, 0.005, 0.02, 0.05, 0.0, 0.0]
 
 
-def test_risk_returns_one_value_per_gait(model):
+def test_risk_returns_one_float_per_gait(model):
     s = model.risk(NOMINAL)
     assert list(s) == ["biped", "quadruped"]
-    assert all(0.0 < v < 1.0 for v in s.values())
-    assert model.risk(NOMINAL, gait="quadruped") == s["quadruped"]
+    assert all(type(v) is float and 0.0 < v < 1.0 for v in s.values())
+    assert list(s.values()) == model.risk_batch(NOMINAL).tolist()
 
 
-def test_unknown_gait_is_named(model):
-    with pytest.raises(InvalidMeasurementError, match="unknown gait 'brachiation'"):
-        model.risk(NOMINAL, gait="brachiation")
+def test_risk_takes_one_vector_only(model):
+    with pytest.raises(InvalidMeasurementError, match="expected one vector.*use risk_batch"):
+        model.risk([NOMINAL, NOMINAL])
+
+
+def test_save_and_load_are_functions_not_methods():
+    assert not hasattr(FallingRiskModel, "save") and not hasattr(FallingRiskModel, "load")
 
 
 def test_a_step_ahead_raises_the_biped_risk_far_more_than_the_quadruped_risk(model):
@@ -62,9 +68,57 @@ def test_network_is_a_pgmpy_model_with_the_fig4_edges(model):
     assert model.cpt_source == "hand-set"
 
 
-def test_on_missing_must_be_a_known_policy(model):
-    with pytest.raises(ValueError, match="on_missing"):
-        model.risk_batch(NOMINAL, on_missing="ignore")
+READING_METHODS = ["risk", "risk_batch", "evidence", "factor_probabilities"]
+
+
+@pytest.mark.parametrize("method", READING_METHODS)
+@pytest.mark.parametrize("bad", ["ignore", "Worst_case", None, 1])
+def test_on_missing_must_be_a_known_policy_wherever_readings_are_taken(model, method, bad):
+    with pytest.raises(ValueError, match=rf"on_missing: expected one of \('raise', 'worst_case'\), got {bad!r}"):
+        getattr(model, method)(NOMINAL, on_missing=bad)
+
+
+@pytest.mark.parametrize("method", READING_METHODS)
+def test_a_missing_reading_raises_by_default_and_never_gives_nan_as_worst_case(model, method):
+    dropped = [*NOMINAL[:2], np.nan, *NOMINAL[3:]]
+    with pytest.raises(InvalidMeasurementError, match="measurement X3 of row 0 is nan"):
+        getattr(model, method)(dropped)
+    worst = getattr(model, method)(dropped, on_missing="worst_case")
+    values = np.array(list(worst.values()) if isinstance(worst, dict) else worst)
+    assert np.isfinite(values).all()
+
+
+def test_worst_case_evidence_reports_the_top_of_the_interval(model):
+    x = np.tile(NOMINAL, (3, 1))
+    x[1, [0, 4]] = np.nan, np.inf
+    p = model.evidence(x, on_missing="worst_case")
+    assert (p[1][:, [0, 4]] == 1.0).all()
+    np.testing.assert_array_equal(np.delete(p[1], [0, 4], axis=-1), np.delete(p[0], [0, 4], axis=-1))
+    np.testing.assert_array_equal(p[[0, 2]], model.evidence(x[[0, 2]]))
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), data=st.data())
+def test_worst_case_factor_probabilities_are_each_factors_exact_maximum(seed, data):
+    model = random_model(seed)
+    x = random_measurements(seed + 1, model, n_rows=1)[0]
+    missing = data.draw(st.lists(st.integers(0, len(x) - 1), min_size=1, max_size=len(x), unique=True))
+    dropped = x.copy()
+    dropped[missing] = np.nan
+    worst = model.factor_probabilities(dropped, on_missing="worst_case")
+    # Brute force over a grid of every missing node's Pr(X = 1), vertices included.
+    grid = np.array(list(product(np.linspace(0.0, 1.0, 5), repeat=len(missing))))
+    p = np.repeat(model.evidence(np.where(np.isnan(dropped), 0.0, dropped))[None], len(grid), axis=0)
+    p[:, :, missing] = grid[:, None, :]
+    brute_force = model.evaluator.factor_probabilities_from_probabilities(p).max(axis=0)
+    np.testing.assert_allclose(worst, brute_force, rtol=0, atol=1e-12)
+    assert (worst >= model.factor_probabilities(x) - 1e-12).all()
+
+
+def test_worst_case_risk_of_one_vector_is_the_batch_worst_case(model):
+    dropped = [*NOMINAL[:5], np.nan]
+    s = model.risk(dropped, on_missing="worst_case")
+    assert list(s.values()) == model.risk_batch(dropped, on_missing="worst_case").tolist()
 
 
 @settings(max_examples=30, deadline=None)

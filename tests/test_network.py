@@ -105,3 +105,23 @@ def test_cpt_with_other_evidence_and_state_order_is_read_correctly():
     same = FallingRiskModel(network, model.structure, model.limits, cpt_source="test")
     x = np.random.default_rng(0).normal(0, 0.05, (10, 6))
     np.testing.assert_allclose(same.risk_batch(x), model.risk_batch(x), rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize(
+    "node, reason",
+    [("X4", "eq. 2 sets the marginal of every measured node"), ("gait", "every risk is conditioned on a gait")],
+)
+def test_a_non_uniform_prior_of_a_measured_node_or_the_gait_is_refused(node, reason):
+    network, model = _broken_copy(node, [[0.3], [0.7]])
+    with pytest.raises(InvalidModelError, match=rf"CPT of '{node}': the stored prior \[0.3, 0.7\] is not uniform; {reason}"):
+        FallingRiskModel(network, model.structure, model.limits, cpt_source="test")
+
+
+def test_a_cpt_conditioned_on_other_nodes_than_its_parents_is_named():
+    model = paper_model()
+    network = model.network.copy()
+    network.remove_cpds(network.get_cpds("Y1"))
+    network.add_cpds(TabularCPD("Y1", 2, [[0.9, 0.2], [0.1, 0.8]], evidence=["X3"], evidence_card=[2],
+                                state_names={"Y1": ["0", "1"], "X3": ["0", "1"]}))
+    with pytest.raises(InvalidModelError, match=r"CPT of 'Y1': conditioned on \['X3'\], not its parents"):
+        FallingRiskModel(network, model.structure, model.limits, cpt_source="test")

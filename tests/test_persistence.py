@@ -1,15 +1,18 @@
-"""Saving and loading: exact round trips, standard files, atomic writes, clear errors."""
+"""Saving and loading: exact round trips, standard files, atomic writes, resealing, clear errors."""
 
 import json
 import os
+import warnings
 
 import numpy as np
 import pytest
-from pgmpy.readwrite import BIFReader, XMLBIFReader
+from pgmpy.readwrite import BIFReader, XMLBIFReader, XMLBIFWriter
 
-from falling_risk import InvalidModelError, load_model, paper_model, save_model
+from falling_risk import InvalidModelError, RoundedTableWarning, load_model, paper_model, reseal_model, save_model
 from falling_risk import persistence
+from falling_risk.handset import noisy_or
 
+from model_files import edit_metadata, rounded_network_text, saved, set_network_hash, with_cpt
 from random_models import random_measurements, random_model
 
 
@@ -34,11 +37,11 @@ def test_round_trip_is_exact(tmp_path, format, seed):
     np.testing.assert_array_equal(loaded.risk_batch(x), model.risk_batch(x))
 
 
-@pytest.mark.parametrize("format, reader", [("xmlbif", XMLBIFReader), ("bif", BIFReader)])
-def test_network_file_reads_back_with_pgmpy_alone(tmp_path, format, reader):
+@pytest.mark.parametrize("format, name, reader", [("xmlbif", "m.bifxml", XMLBIFReader), ("bif", "m.bif", BIFReader)])
+def test_network_file_reads_back_with_pgmpy_alone(tmp_path, format, name, reader):
     model = paper_model()
     save_model(model, tmp_path / "m", format=format)
-    network = reader(path=str(tmp_path / f"m.{format}")).get_model()
+    network = reader(path=str(tmp_path / name)).get_model()
     assert network.check_model()
     _same_cpts(model.network, network)
 
@@ -46,6 +49,7 @@ def test_network_file_reads_back_with_pgmpy_alone(tmp_path, format, reader):
 def test_metadata_records_units_limits_meanings_and_version(tmp_path):
     meta = json.loads(save_model(paper_model(), tmp_path / "m").read_text())
     assert meta["format_version"] == persistence.FORMAT_VERSION
+    assert (meta["network_file"], meta["network_format"]) == ("m.bifxml", "xmlbif")
     assert meta["cpt_source"] == "hand-set"
     assert meta["measurements"][0]["unit"] == "m" and meta["measurements"][3]["unit"] == "rad/s"
     assert meta["measurements"][0]["x_max"] == {"biped": 0.05, "quadruped": 0.076}
@@ -54,44 +58,49 @@ def test_metadata_records_units_limits_meanings_and_version(tmp_path):
 
 def test_load_accepts_any_of_the_two_paths(tmp_path):
     save_model(paper_model(), tmp_path / "m")
-    for path in ("m", "m.json", "m.xmlbif"):
+    for path in ("m", "m.json", "m.bifxml", str(tmp_path / "m")):
         assert load_model(tmp_path / path).gaits == ("biped", "quadruped")
 
 
-def _saved(tmp_path):
-    save_model(paper_model(), tmp_path / "m")
-    return tmp_path / "m.xmlbif", tmp_path / "m.json"
+def test_a_dot_in_the_name_is_kept(tmp_path):
+    meta = save_model(paper_model(), tmp_path / "run.2")
+    assert meta.name == "run.2.json" and (tmp_path / "run.2.bifxml").is_file()
+    assert load_model(tmp_path / "run.2").cpt_source == "hand-set"
+
+
+def test_xmlbif_files_of_earlier_versions_still_load(tmp_path):
+    model = paper_model()
+    network, meta = saved(tmp_path, model)
+    network.rename(tmp_path / "m.xmlbif")
+    edit_metadata(meta, lambda data: data.update(network_file="m.xmlbif"))
+    x = random_measurements(0, model, 20)
+    np.testing.assert_array_equal(load_model(tmp_path / "m.xmlbif").risk_batch(x), model.risk_batch(x))
 
 
 def test_truncated_network_file_is_detected(tmp_path):
-    network, _ = _saved(tmp_path)
+    network, _ = saved(tmp_path)
     network.write_text(network.read_text()[:500])
-    with pytest.raises(InvalidModelError, match="does not match the SHA-256"):
+    with pytest.raises(InvalidModelError, match="does not match the SHA-256.*reseal_model"):
         load_model(tmp_path / "m")
 
 
 def test_malformed_network_file_is_named(tmp_path):
-    network, meta = _saved(tmp_path)
-    text = network.read_text()[:500]
-    network.write_text(text)
-    data = json.loads(meta.read_text())
-    data["network_sha256"] = persistence.hashlib.sha256(text.encode()).hexdigest()
-    meta.write_text(json.dumps(data))
-    with pytest.raises(InvalidModelError, match=r"m\.xmlbif: not a readable xmlbif network"):
+    network, meta = saved(tmp_path)
+    network.write_text(network.read_text()[:500])
+    set_network_hash(network, meta)
+    with pytest.raises(InvalidModelError, match=r"m\.bifxml: not a readable xmlbif network"):
         load_model(tmp_path / "m")
 
 
 def test_corrupt_metadata_is_named(tmp_path):
-    _, meta = _saved(tmp_path)
+    _, meta = saved(tmp_path)
     meta.write_text(meta.read_text()[:40])
     with pytest.raises(InvalidModelError, match=r"m\.json: not valid JSON"):
         load_model(tmp_path / "m")
 
 
-def _set_version(version):
-    def edit(data):
-        data["format_version"] = version
-    return edit
+def _set(key, value):
+    return lambda data: data.update({key: value})
 
 
 def _drop_fall_role(data):
@@ -102,26 +111,22 @@ def _negative_x_max(data):
     data["measurements"][1]["x_max"]["biped"] = -1.0
 
 
-def _unknown_network_format(data):
-    data["network_format"] = "xdsl"
-
-
 @pytest.mark.parametrize(
     "edit, message",
     [
-        (_set_version(0), "unknown 'format_version' 0"),
-        (_set_version(2), "unknown 'format_version' 2"),
-        (_set_version("1"), "unknown 'format_version' '1'"),
+        (_set("format_version", 0), "unknown 'format_version' 0"),
+        (_set("format_version", 2), "unknown 'format_version' 2"),
+        (_set("format_version", "1"), "'format_version' must be an integer, got the string \"1\""),
         (_drop_fall_role, "missing key 'roles.fall'"),
-        (_negative_x_max, r"x_max\['biped'\]\[X2\]"),
-        (_unknown_network_format, "unknown 'network_format' 'xdsl'"),
+        (_negative_x_max, r"'measurements\[1\]\.x_max\.biped' must be positive and finite"),
+        (_set("network_format", "xdsl"), "'network_format' must be one of \\['xmlbif', 'bif'\\], got the string \"xdsl\""),
+        (_set("network_file", "m.bif"), "'network_file' must be a plain file name .* ending in .bifxml or .xmlbif"),
+        (_set("colour", "red"), "unknown key 'colour'"),
     ],
 )
 def test_bad_metadata_is_named(tmp_path, edit, message):
-    _, meta = _saved(tmp_path)
-    data = json.loads(meta.read_text())
-    edit(data)
-    meta.write_text(json.dumps(data))
+    _, meta = saved(tmp_path)
+    edit_metadata(meta, edit)
     with pytest.raises(InvalidModelError, match=message):
         load_model(tmp_path / "m")
 
@@ -129,14 +134,14 @@ def test_bad_metadata_is_named(tmp_path, edit, message):
 def test_missing_files_are_named(tmp_path):
     with pytest.raises(InvalidModelError, match="metadata file not found"):
         load_model(tmp_path / "nothing")
-    network, _ = _saved(tmp_path)
+    network, _ = saved(tmp_path)
     network.unlink()
     with pytest.raises(InvalidModelError, match="network file not found"):
         load_model(tmp_path / "m")
 
 
 def test_interrupted_write_leaves_the_old_file_whole(tmp_path, monkeypatch):
-    network, meta = _saved(tmp_path)
+    network, meta = saved(tmp_path)
     before = network.read_text(), meta.read_text()
 
     def crash(*_):
@@ -146,12 +151,12 @@ def test_interrupted_write_leaves_the_old_file_whole(tmp_path, monkeypatch):
     with pytest.raises(KeyboardInterrupt):
         save_model(random_model(5), tmp_path / "m")
     assert (network.read_text(), meta.read_text()) == before
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["m.json", "m.xmlbif"]  # no temp file left
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["m.bifxml", "m.json"]  # no temp file left
     load_model(tmp_path / "m")
 
 
 def test_interruption_between_the_two_files_is_detected_not_mixed(tmp_path, monkeypatch):
-    _saved(tmp_path)
+    saved(tmp_path)
     real_replace, calls = os.replace, []
 
     def replace_then_die(src, dst):
@@ -175,4 +180,97 @@ def test_unknown_save_format_is_rejected(tmp_path):
 
 def test_saved_files_are_readable_by_others(tmp_path):
     save_model(paper_model(), tmp_path / "m")
-    assert (tmp_path / "m.xmlbif").stat().st_mode & 0o044 == 0o044
+    assert (tmp_path / "m.bifxml").stat().st_mode & 0o044 == 0o044
+
+
+def _edit_z_table(network_path, model, links, leak):
+    """Rewrite the network file as another tool would: Z's biped table replaced by a noisy-OR."""
+    values = model.network.get_cpds("Z").get_values().copy()
+    p = values[1].reshape(2, 2, 2, 2)
+    p[..., 0] = noisy_or(links, leak)
+    values = np.stack([1 - p.ravel(), p.ravel()])
+    network_path.write_text(str(XMLBIFWriter(with_cpt(model.network, "Z", values))))
+
+
+def test_reseal_accepts_an_edit_made_in_another_tool(tmp_path):
+    model = paper_model()
+    network, meta = saved(tmp_path, model)
+    _edit_z_table(network, model, (0.4, 0.5, 0.8), leak=0.05)
+    with pytest.raises(InvalidModelError, match="reseal_model"):
+        load_model(tmp_path / "m")
+    assert reseal_model(tmp_path / "m") == meta
+    edited = load_model(tmp_path / "m")
+    leaks = np.array([0.01, 0.01, 0.005])  # Pr(Y_i = 1) with every reading 0
+    expected = 1 - 0.95 * np.prod(1 - np.array([0.4, 0.5, 0.8]) * leaks)
+    assert edited.risk([0.0] * 6)["biped"] == pytest.approx(expected, rel=0, abs=1e-15)
+    assert edited.limits == model.limits and edited.cpt_source == model.cpt_source
+    assert oct(meta.stat().st_mode & 0o777) == oct(0o644)
+
+
+def test_reseal_refuses_an_edit_that_is_not_a_model_and_leaves_the_metadata(tmp_path):
+    model = paper_model()
+    network, meta = saved(tmp_path, model)
+    before = meta.read_text()
+    values = model.network.get_cpds("Y1").get_values().copy()
+    values[1, 0] += 0.01
+    network.write_text(str(XMLBIFWriter(with_cpt(model.network, "Y1", values))))
+    with pytest.raises(InvalidModelError, match=r"CPT of 'Y1': column 0 .* sums to 1.01"):
+        reseal_model(tmp_path / "m")
+    assert meta.read_text() == before
+
+
+def test_reseal_is_atomic(tmp_path, monkeypatch):
+    model = paper_model()
+    network, meta = saved(tmp_path, model)
+    _edit_z_table(network, model, (0.4, 0.5, 0.8), leak=0.05)
+    before = meta.read_text()
+    monkeypatch.setattr(os, "fsync", lambda _: (_ for _ in ()).throw(KeyboardInterrupt))
+    with pytest.raises(KeyboardInterrupt):
+        reseal_model(tmp_path / "m")
+    assert meta.read_text() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["m.bifxml", "m.json"]
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_tables_rounded_to_6_digits_are_renormalised_with_a_warning(tmp_path, seed):
+    model = random_model(seed)
+    network, _ = saved(tmp_path, model)
+    network.write_text(rounded_network_text(model.network))
+    _reseal_quietly(tmp_path / "m")
+    with pytest.warns(RoundedTableWarning, match=r"m\.bifxml: CPT of '\w+' has a column summing to 1 only within"):
+        loaded = load_model(tmp_path / "m")
+    x = random_measurements(seed, model, 200)
+    assert np.abs(loaded.risk_batch(x) - model.risk_batch(x)).max() <= 1e-6
+    sums = [loaded.network.get_cpds(n).get_values().sum(axis=0) for n in loaded.network.nodes()]
+    assert max(np.abs(s - 1).max() for s in sums) <= 1e-15
+    save_model(loaded, tmp_path / "again")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # saved again at full precision: nothing left to renormalise
+        load_model(tmp_path / "again")
+
+
+def _reseal_quietly(path):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RoundedTableWarning)
+        reseal_model(path)
+
+
+def test_a_column_off_by_more_than_rounding_is_refused(tmp_path):
+    model = paper_model()
+    network, meta = saved(tmp_path, model)
+    values = model.network.get_cpds("Y3").get_values().copy()
+    values[1, 3] += 2e-6  # a binary column rounded to 6 digits is within 1e-6
+    network.write_text(str(XMLBIFWriter(with_cpt(model.network, "Y3", values))))
+    set_network_hash(network, meta)
+    with pytest.raises(InvalidModelError, match=r"CPT of 'Y3': column 3 \(X5=1, X6=1\) sums to 1.0000019"):
+        load_model(tmp_path / "m")
+
+
+@pytest.mark.parametrize("node", ["X2", "gait"])
+def test_a_stored_non_uniform_prior_is_refused_on_load(tmp_path, node):
+    model = paper_model()
+    network, meta = saved(tmp_path, model)
+    network.write_text(str(XMLBIFWriter(with_cpt(model.network, node, [[0.3], [0.7]]))))
+    set_network_hash(network, meta)
+    with pytest.raises(InvalidModelError, match=f"CPT of '{node}': the stored prior .* is not uniform"):
+        load_model(tmp_path / "m")

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 
 from falling_risk import paper_model
-from robot.laser import LaserRangeFinder, sensor_pose
+from robot.episode.policy import DecisionPoint, LocomotionPolicy, SpeedSchedule
 from robot.locomotion.forecast import FallingRiskForecast
-from robot.policy import DecisionPoint, LocomotionPolicy, SpeedSchedule
-from robot.terrain import Flat, Steps, Terrain, build_skeleton
+from robot.sim.laser import LaserRangeFinder, sensor_pose
+from robot.sim.terrain import Flat, Steps, Terrain, build_skeleton
 
 STEP_LENGTHS_M = {"biped": lambda v: v * 1.0, "quadruped": lambda v: 0.075}
 ERRORS = np.array([0.03, 0.01, 0.02, 0.1])  # x1..x4 of a biped walking on flat ground

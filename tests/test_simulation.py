@@ -3,13 +3,13 @@
 import numpy as np
 import pytest
 
-from robot.body import standing_positions
-from robot.course import load_course
-from robot.falls import FallDetector
-from robot.measurements import support_shift_m
-from robot.sensors import BOTTOM_Z_M, measured_zmp, sole_loads, torso_rate_rad_s, torso_tilt_rad
-from robot.simulation import Push, Simulation
-from robot.terrain import build_skeleton
+from robot.episode.falls import FallDetector
+from robot.episode.measurements import support_shift_m
+from robot.sim.body import standing_positions
+from robot.sim.course import load_course
+from robot.sim.sensors import BOTTOM_Z_M, measured_zmp, sole_loads, torso_rate_rad_s, torso_tilt_rad
+from robot.sim.terrain import build_skeleton
+from robot.sim.world import Push, Simulation
 
 
 def standing_simulation():

@@ -2,11 +2,12 @@
 
 import numpy as np
 import pytest
+from learning_data import MODEL, STRUCTURE, flat_model, sampled_rows
 
 from falling_risk import NetworkStructure
+from learning.base import InvalidTrainingDataError, most_probable_states
 from learning.em import SoftEvidenceEM
-from learning.structure import allowed_edges, held_out_log_likelihood, learn_structure, most_probable_states
-from test_em import MODEL, STRUCTURE, sampled_rows
+from learning.structure import StructureSearch, allowed_edges
 
 
 @pytest.fixture(scope="module")
@@ -15,15 +16,20 @@ def rows():
 
 
 def test_rows_drawn_from_the_paper_network_give_back_its_structure(rows):
-    assert learn_structure(rows, MODEL.limits) == STRUCTURE
+    search = StructureSearch(MODEL.limits)
+    assert search.fit(rows) is search and search.structure_ == STRUCTURE
 
 
 def test_on_noise_the_structure_still_keeps_the_layers():
     noise = sampled_rows(3000, seed=12).sample(frac=1.0, random_state=0)
     noise[["Y1", "Y2", "Y3", "Z"]] = np.random.default_rng(0).integers(0, 2, (len(noise), 4))
-    structure = learn_structure(noise, MODEL.limits)
-    edges = set(structure.edges())
+    edges = set(StructureSearch(MODEL.limits).fit(noise).structure_.edges())
     assert ("gait", "Z") in edges and edges <= allowed_edges(STRUCTURE.measured, STRUCTURE.factors)
+
+
+def test_rows_without_a_factor_are_refused_by_name(rows):
+    with pytest.raises(InvalidTrainingDataError, match=r"missing column\(s\) \['Y2'\]"):
+        StructureSearch(MODEL.limits).fit(rows.drop(columns="Y2"))
 
 
 def test_held_out_the_true_structure_scores_above_a_wrong_one(rows):
@@ -31,12 +37,8 @@ def test_held_out_the_true_structure_scores_above_a_wrong_one(rows):
     wrong = NetworkStructure(measured=STRUCTURE.measured, factors=STRUCTURE.factors,
                              parents={"Y1": ("X5", "X6"), "Y2": ("X1", "X2"), "Y3": ("X3", "X4"),
                                       "Z": ("Y1", "Y2", "Y3", "gait")})
-    scores = {}
-    for name, structure in (("true", STRUCTURE), ("wrong", wrong)):
-        flat = {n: np.full((2,) * len(structure.parents_of(n)), 0.3) for n in (*structure.factors, structure.fall)}
-        start = type(MODEL).from_tables(structure, MODEL.limits, flat, cpt_source="test")  # two gaits: 2 states
-        fitted = SoftEvidenceEM(start, max_iterations=20).fit(train).model_
-        scores[name] = held_out_log_likelihood(fitted, test)
+    scores = {name: SoftEvidenceEM(flat_model(structure), max_iterations=20).fit(train).score(test)
+              for name, structure in (("true", STRUCTURE), ("wrong", wrong))}
     assert scores["true"] > scores["wrong"] + 0.05
 
 

@@ -6,8 +6,8 @@ import dartpy as dart
 import numpy as np
 import pytest
 
-from robot.laser import terrain_collision_group
-from robot.terrain import (
+from robot.sim.laser import terrain_collision_group
+from robot.sim.terrain import (
     Bumps,
     Flat,
     InvalidTerrainError,

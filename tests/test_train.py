@@ -1,21 +1,42 @@
 """The whole offline pipeline on a tiny campaign: episodes, labels, structure, CPTs, evaluation, model file."""
 
+import io
+
 import numpy as np
 import pytest
+from tqdm import tqdm
 
 from falling_risk import load_model
-from learning.conditions import CampaignConfig, load_campaign_config
-from learning.train import train
+from learning import pipeline
+from learning.campaign.conditions import CampaignConfig, load_campaign_config
+from learning.pipeline import train
+
+pytestmark = pytest.mark.slow  # DART episodes
 
 
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory):
     out = tmp_path_factory.mktemp("trained")
-    return out, train("tiny_training", out, horizons_s=(1.0, 0.5), workers=2)
+    bars = []
+
+    def recorded(*args, enabled, **kwargs):  # a bar that counts off a terminal too
+        bars.append((enabled, tqdm(*args, file=io.StringIO(), **kwargs)))
+        return bars[-1][1]
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(pipeline, "progress_bar", recorded)
+        report = train("tiny_training", out, horizons_s=(1.0, 0.5), workers=2, progress=True)
+    return out, report, bars
+
+
+def test_the_progress_bar_counts_every_stage_of_every_horizon(trained):
+    *_, bars = trained
+    assert [(enabled, bar.total, bar.n) for enabled, bar in bars] == [(True, 2 * len(pipeline.STAGES),
+                                                                        2 * len(pipeline.STAGES))]
 
 
 def test_it_writes_the_model_its_report_and_the_config_it_came_from(trained):
-    out, report = trained
+    out, report, _ = trained
     assert report["episodes"] == 12 and set(report["horizons"]) == {"1 s", "0.5 s"}
     model = load_model(out / "model")
     assert model.cpt_source == "learned from campaign 'tiny_training': Z = a fall within 1 s"
@@ -29,7 +50,7 @@ def test_it_writes_the_model_its_report_and_the_config_it_came_from(trained):
 
 
 def test_every_horizon_is_scored_on_held_out_episodes_only(trained):
-    _, report = trained
+    _, report, _ = trained
     for entry in report["horizons"].values():
         assert entry["rows"]["test"] > 0 and entry["falls in test"] > 0
         assert entry["chosen"] in ("Fig. 4", "learned")

@@ -1,16 +1,19 @@
-"""From simulated episodes to labelled rows, fitted models and their comparison on held-out episodes."""
+"""From simulated episodes to labelled rows, fitted learners and their comparison on held-out episodes."""
 
 import numpy as np
 import pytest
 
-from falling_risk import InvalidModelError, paper_model
+from falling_risk import InvalidModelError, NetworkStructure, paper_model
+from learning.campaign.labels import training_table
 from learning.em import SoftEvidenceEM
-from learning.parameters import CPTEstimator
-from learning.structure import held_out_log_likelihood, most_probable_states
-from learning.training import compare, fit_models, training_table
+from learning.evaluation import compare
+from learning.pipeline import fit_baselines, fit_networks, start_model
 from robot.episode import EpisodeConfig, run_episode
 
+pytestmark = pytest.mark.slow  # DART episodes
+
 MODEL = paper_model()
+TRAIN, TEST = [0, 1, 3, 4], [2, 5]
 
 
 @pytest.fixture(scope="module")
@@ -21,6 +24,12 @@ def table():
         episode = run_episode(EpisodeConfig(course="rough", gait="biped", speed_mps=0.12, seed=seed, duration_s=10.0))
         episodes.append((seed, episode.log, episode.summary["outcome"]))
     return training_table(episodes, MODEL.limits, horizon_s=1.0)
+
+
+def split(table):
+    rows, fall_times_s = table
+    return (rows[rows["episode"].isin(TRAIN)], rows[rows["episode"].isin(TEST)],
+            {e: t for e, t in fall_times_s.items() if e in TEST})
 
 
 def test_the_table_holds_labelled_rows_of_every_episode_in_node_names(table):
@@ -35,32 +44,35 @@ def test_the_table_holds_labelled_rows_of_every_episode_in_node_names(table):
     assert rows.loc[rows["episode"].isin([4, 5]), "Z"].eq(0).all()
 
 
-def test_models_fitted_on_some_episodes_are_compared_on_others(table):
-    rows, fall_times_s = table
-    train, test = rows[rows["episode"].isin([0, 1, 3, 4])], rows[rows["episode"].isin([2, 5])]
-    learned, models = fit_models(train, MODEL, MODEL, max_iterations=20)
-    assert held_out_log_likelihood(learned, train) > held_out_log_likelihood(MODEL, train)  # EM fitted the rows
-    scores = compare(models, test, {e: t for e, t in fall_times_s.items() if e in (2, 5)})
+def test_learners_fitted_on_some_episodes_are_compared_on_others(table):
+    train, test, falls = split(table)
+    learned = SoftEvidenceEM(MODEL, max_iterations=20).fit(train)
+    assert learned.score(train) > learned.log_likelihood_[0]  # EM fitted the rows: better than its start
+    learners = {"learned network": learned, **fit_baselines(train, MODEL)}
+    scores = compare({name: learner.predict_proba(test)[:, 1] for name, learner in learners.items()}, test, falls)
     assert list(scores.index) == ["learned network", "hand-set", "logistic", "boosting", "threshold"]
     assert scores[["roc_auc", "average_precision", "brier", "log_loss", "ece"]].notna().all().all()
     assert scores["roc_auc"].between(0, 1).all()
+    for learner in learners.values():  # column 1: the risk of a fall, column 0 its complement
+        proba = learner.predict_proba(test)
+        assert proba.shape == (len(test), 2) and np.allclose(proba.sum(axis=1), 1.0)
 
 
 def test_rows_of_a_gait_the_model_lacks_are_named(table):
-    rows, fall_times_s = table
-    train = rows[rows["episode"].isin([0, 1, 3, 4])]
-    _, models = fit_models(train, MODEL, MODEL, max_iterations=2)
-    crawling = rows[rows["episode"].isin([2, 5])].assign(gait="crawl")
+    train, test, _ = split(table)
     with pytest.raises(InvalidModelError, match=r"unknown gait\(s\) \['crawl'\]"):
-        models["hand-set"](crawling)
+        fit_baselines(train, MODEL)["hand-set"].predict_proba(test.assign(gait="crawl"))
 
 
 def test_the_hand_set_baseline_is_the_hand_set_model_whatever_the_start(table):
-    rows, _ = table
-    train, test = rows[rows["episode"].isin([0, 1, 3, 4])], rows[rows["episode"].isin([2, 5])]
-    start = CPTEstimator(MODEL.structure, MODEL.gaits).fit(most_probable_states(train, MODEL.limits)).to_model(
-        MODEL.limits)
-    _, models = fit_models(train, start, MODEL, max_iterations=2)
-    np.testing.assert_array_equal(models["hand-set"](test), MODEL.risk_batch(
+    train, test, _ = split(table)
+    learned = NetworkStructure(measured=MODEL.structure.measured, factors=MODEL.structure.factors,
+                               parents={"Y1": ("X2", "X3"), "Y2": ("X1", "X4"), "Y3": ("X5", "X6"), "Z": ("Y1", "Y2", "gait")})
+    assert start_model(MODEL.structure, train, MODEL) is MODEL
+    start = start_model(learned, train, MODEL)  # CPT counts on the readings' most probable states
+    assert start.structure == learned and start.cpt_source == "learned"
+    networks = fit_networks(train, {"learned": learned}, MODEL, max_iterations=2)
+    hand_set = fit_baselines(train, MODEL)["hand-set"].predict_proba(test)[:, 1]
+    np.testing.assert_array_equal(hand_set, MODEL.risk_batch(
         test[list(MODEL.structure.measured)].to_numpy())[np.arange(len(test)), MODEL.limits.gait_index(test["gait"])])
-    assert not np.allclose(models["hand-set"](test), models["learned network"](test))
+    assert not np.allclose(hand_set, networks["learned"].predict_proba(test)[:, 1])

@@ -3,19 +3,21 @@
 import numpy as np
 import pytest
 
-from robot.falls import FallDetector
+from robot.episode.falls import FallDetector
+from robot.episode.ground_truth import support_margin_m
 from robot.gait.biped import BipedWalker
 from robot.gait.crawl import CrawlStance, CrawlWalker
 from robot.gait.transition import Transition
-from robot.ground_truth import support_margin_m
-from robot.sensors import (
+from robot.sim.sensors import (
     BOTTOM_Z_M,
     limb_vertical_forces_n,
     torso_pitch_roll_rad,
     torso_tilt_rad,
 )
-from robot.simulation import Simulation
-from robot.terrain import Flat, Terrain, build_skeleton
+from robot.sim.terrain import Flat, Terrain, build_skeleton
+from robot.sim.world import Simulation
+
+pytestmark = pytest.mark.slow  # DART episodes
 
 #: The contact solver splits a four-limb load anew every 1 ms step, so a loaded limb reads 0 now and then:
 #: the margin counts over 20 ms windows (the best instant of each).

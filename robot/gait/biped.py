@@ -12,11 +12,8 @@ the weight as the plan does.
 Why the foot force control: with stiff servos and two soles down the legs
 are statically indeterminate, and the plan assumes flat ground at z = 0. A
 box of a few millimetres under one sole then makes the whole rigid body tilt
-by its height over the 0.12 m foot spacing (4 mm gives 0.03 rad), one sole
-carries all the weight on its edge and the body topples over that edge,
-the ankle strategy only turning the sole further. Over 1.5 m of 2-5 mm boxes,
-10 seeds: every episode fell at every speed without it, and 1, 4 and 3 in 10
-at 0.04, 0.08 and 0.12 m/s with it (docs/simulation.md).
+by its height over the 0.12 m foot spacing (4 mm gives 0.03 rad) until it
+topples over the loaded sole's edge.
 
 Why the sole compliance and the step adjustment: on 8-12 mm boxes a sole
 lands across a box edge or on a box corner and tilts, and the stiff body
@@ -26,9 +23,8 @@ a landing sole turns its ankle to follow its measured pressure moment
 (Kajita's damping control) while the other sole still holds the body; a
 swing sole that touches down early stops descending; and the swing foot
 lands off its planned spot by the measured capture-point error, under the
-body that leans. Over 0.6 m of 8-12 mm boxes at 0.04 m/s, falls went from 9
-to 3 in 10 seeds with all three; in 5 seeds, 4 fell before, 5 with the step
-adjustment but no compliance, 3 with the compliance but no step adjustment.
+body that leans. docs/simulation.md has what each feedback does to the fall
+rate, and why the gains are what they are.
 """
 
 from __future__ import annotations
@@ -37,12 +33,12 @@ import dataclasses
 
 import numpy as np
 
-from robot.body import LEG_JOINTS, SIDES, Robot
-from robot.body_spec import ANKLE_HEIGHT_M, SOLE
+from robot.gait.kinematics import leg_inverse_kinematics, pelvis_position_for_cog_m
 from robot.gait.lipm import FootPose, LipmWalkPlanner
-from robot.kinematics import leg_inverse_kinematics, pelvis_position_for_cog_m
-from robot.sensors import CONTACT_FORCE_N, sole_normal_forces_n
-from robot.simulation import GRAVITY_MPS2
+from robot.sim.body import LEG_JOINTS, SIDES, Robot
+from robot.sim.body_spec import ANKLE_HEIGHT_M, SOLE
+from robot.sim.sensors import CONTACT_FORCE_N, sole_normal_forces_n
+from robot.sim.world import GRAVITY_MPS2
 
 _STEP_PERIOD_S = LipmWalkPlanner().step_period_s  # of the default timing
 _LEVEL = np.eye(3)  # pelvis and soles are kept level
@@ -59,17 +55,14 @@ class BipedWalker:
     planner : LipmWalkPlanner
     tilt_gain : float
         Ankle strategy: the stance ankles turn by this gain x the torso's
-        measured pitch and roll. (A term in the tilt *rate* made the stance
-        foot chatter on the ground, its load swinging between 0 and 2.5 times
-        the body weight, and the foot slid: it is left out.)
+        measured pitch and roll (no term in the tilt rate: docs/simulation.md).
     force_gain_m_per_n_s : float
         Foot force control: rate of the leg-length difference per newton of
         error in the left-minus-right sole load (0 turns it off). The contact
         is rigid, so the loop needs this gain times the body mass to stay
-        well below the force filter time: 3e-4 on unfiltered loads made the
-        robot bounce, its soles taking up to 2.7 body weights. A swing sole
-        that senses the ground also stops following the plan's descent, so
-        that it does not push the body over on a box.
+        well below the force filter time. A swing sole that senses the ground
+        also stops following the plan's descent, so that it does not push the
+        body over on a box.
     force_return_s : float
         Time constant with which the leg-length difference relaxes to zero,
         so that it forgets a box once the sole has left it.
@@ -88,14 +81,12 @@ class BipedWalker:
     ankle_return_s : float
         Time constant with which every ankle offset relaxes to zero, the
         stance sole's too: there an offset leans the whole body, and a held
-        one grew from step to step (at 0.04 m/s the torso leaned 0.1 rad
-        after 36 s of flat ground, and the robot fell).
+        one grows from step to step.
     step_gain : float
         Step adjustment (0 turns it off): the swing foot lands beside its
         planned spot by this gain x the lateral capture-point error read from
         the torso's roll and roll rate (the body pivoting as one piece over
-        its stance sole), so that it lands under a body that leans. 2 made
-        it fall more often than 1.
+        its stance sole), so that it lands under a body that leans.
     step_shift_max_m : float
         Largest outward shift of a landing; inward it is held to three
         quarters of the gap between the soles, so that they never touch.

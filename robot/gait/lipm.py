@@ -77,7 +77,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robot.body_spec import HIP_OFFSET_Y_M, SOLE
+from robot.sim.body_spec import HIP_OFFSET_Y_M, SOLE
 
 STANDING, SHIFT, SINGLE_SUPPORT, DOUBLE_SUPPORT, SETTLE = (
     "standing", "shift", "single_support", "double_support", "settle"
@@ -241,7 +241,7 @@ class LipmWalkPlanner:
     cog_height_m : float
         z_c. 0.50 m is the biped's COG height in ``falling_risk.limits``: the
         pelvis of body_spec (0.54 m up with straight legs) lowered by knees bent
-        about 50 degrees (see ``robot.kinematics.knee_for_pelvis_height_rad``).
+        about 50 degrees (see ``robot.gait.kinematics.knee_for_pelvis_height_rad``).
     single_support_s, double_support_s : float
         Durations of the phases of a step; their sum is the step period.
     foot_spacing_m : float

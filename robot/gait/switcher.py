@@ -20,15 +20,44 @@ Modes: ``"walking"``, ``"stopping"`` (the walker finishes its last step),
 
 from __future__ import annotations
 
-from robot.body import Robot
 from robot.gait.biped import BipedWalker
 from robot.gait.crawl import SPLAYED_STANCE, CrawlStance, CrawlWalker
+from robot.gait.lipm import LipmWalkPlanner
 from robot.gait.transition import Transition
+from robot.sim.body import Robot
 
 WALKERS = {"biped": BipedWalker, "quadruped": CrawlWalker}
+#: The highest speed [m/s] each gait's walker takes (the biped with its default plan).
+MAX_SPEED_MPS = {"biped": LipmWalkPlanner().max_speed_mps, "quadruped": CrawlWalker.max_speed_mps}
 WALKING, STOPPING, TRANSITION = "walking", "stopping", "transition"
 #: The crawl stance a transition ends in or starts from.
 TRANSITION_STANCE = CrawlStance()
+
+
+def check_gait(gait: str, error: type[Exception] = ValueError) -> str:
+    """The one check of a gait's name in :mod:`robot`: a key of :data:`WALKERS`, or ``error`` naming the choices.
+
+    Parameters
+    ----------
+    gait : str
+        The gait asked for.
+    error : type
+        The exception to raise for an unknown gait (a subclass of ValueError
+        such as :class:`robot.episode.runner.InvalidEpisodeError`).
+
+    Returns
+    -------
+    str
+        ``gait``, known.
+
+    Raises
+    ------
+    ValueError
+        ``error``, for a gait no walker takes.
+    """
+    if gait not in WALKERS:
+        raise error(f"gait: expected one of {sorted(WALKERS)}, got {gait!r}")
+    return gait
 
 
 class GaitSwitcher:
@@ -46,8 +75,7 @@ class GaitSwitcher:
     """
 
     def __init__(self, robot: Robot, gait: str, transition_s: float = 12.0, crawl_stance: CrawlStance = SPLAYED_STANCE):
-        if gait not in WALKERS:
-            raise ValueError(f"gait: expected one of {sorted(WALKERS)}, got {gait!r}")
+        check_gait(gait)
         self.robot = robot
         self.transition_s = transition_s
         self.crawl_stance = crawl_stance
@@ -59,7 +87,18 @@ class GaitSwitcher:
         self.transitions: list[tuple[float, float, str]] = []  #: (start [s], end [s], to gait)
 
     def initial_positions(self, ground_z_m: float = 0.0):
-        """The robot's generalised positions as the first walker starts."""
+        """The robot's generalised positions as the first walker starts.
+
+        Parameters
+        ----------
+        ground_z_m : float
+            The height of the ground the robot stands on [m].
+
+        Returns
+        -------
+        numpy.ndarray
+            One position per degree of freedom of the skeleton (the pelvis free joint included) [rad, m].
+        """
         return self.controller.initial_positions(ground_z_m)
 
     @property
@@ -73,11 +112,26 @@ class GaitSwitcher:
         return self.controller.step_length_m(self.speed_mps) if self.mode == WALKING else 0.0
 
     def command(self, gait: str, speed_mps: float) -> None:
-        """At a decision point: walk on in ``gait`` at ``speed_mps``, or stop to change to it."""
+        """At a decision point: walk on in ``gait`` at ``speed_mps``, or stop to change to it.
+
+        Parameters
+        ----------
+        gait : str
+            The gait to walk in, a key of :data:`WALKERS`; another than the one in use starts a change of gait.
+        speed_mps : float
+            The speed of the next step [m/s], capped at the walker's highest; ignored when the gait changes
+            (the walker stops instead).
+
+        Raises
+        ------
+        RuntimeError
+            If the robot is not walking (it is stopping or in a transition).
+        ValueError
+            If the gait is unknown.
+        """
         if self.mode != WALKING:
             raise RuntimeError(f"command: the robot is {self.mode}; only a walking robot takes commands")
-        if gait not in WALKERS:
-            raise ValueError(f"gait: expected one of {sorted(WALKERS)}, got {gait!r}")
+        check_gait(gait)
         if gait == self.gait:
             self.controller.set_speed(min(speed_mps, self.controller.max_speed_mps))
             return
@@ -87,7 +141,23 @@ class GaitSwitcher:
         self.mode, self._next_gait = STOPPING, gait
 
     def targets(self, time_s: float, tilt_rad=(0.0, 0.0)):
-        """(joint targets [rad], joint rates [rad/s], reference) of the controller in use."""
+        """(joint targets [rad], joint rates [rad/s], reference) of the controller in use.
+
+        Ends a finished transition (the new gait's walker takes over) and starts one once a stopping walker
+        stands, so call it every controller period.
+
+        Parameters
+        ----------
+        time_s : float
+            The simulation time [s]; each controller gets it from the time it took over.
+        tilt_rad : tuple of float
+            The torso's measured (pitch, roll) from the IMU [rad].
+
+        Returns
+        -------
+        tuple
+            (joint targets [rad], joint rates [rad/s], the controller's reference of now).
+        """
         if self.mode == TRANSITION and self.controller.done(time_s - self._start_s):
             self.transitions.append((self._start_s, time_s, self._next_gait))
             self.gait, self._next_gait = self._next_gait, None

@@ -43,18 +43,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robot.body import ARM_JOINTS, LEG_JOINTS, SIDES, Robot, build_robot
 from robot.gait.biped import BipedWalker
 from robot.gait.crawl import LIMBS, CrawlStance, limb_normal_forces_n
-from robot.kinematics import (
+from robot.gait.kinematics import (
     arm_inverse_kinematics,
     leg_inverse_kinematics,
     rotation_y,
     rotation_z,
     shoulder_position_m,
 )
-from robot.sensors import BOTTOM_Z_M
-from robot.simulation import GRAVITY_MPS2
+from robot.sim.body import ARM_JOINTS, LEG_JOINTS, SIDES, Robot, build_robot
+from robot.sim.sensors import BOTTOM_Z_M
+from robot.sim.world import GRAVITY_MPS2
 
 SOLES, HANDS = ("left_rear", "right_rear"), ("left_front", "right_front")
 #: Trunk key poses in the soles' frame: (pelvis x [m], pelvis z [m], pelvis pitch [rad], lumbar pitch [rad]).

@@ -10,19 +10,17 @@ so  dR/dv = C_R (1 - sigma) - C_R v r (C_v / v_b) sigma (1 - sigma).
 The three regions of Fig. 5, as this module classifies a Falling Risk S over
 the whole speed range dv in [v_b0 / 2, 3 v_b0 / 2] - v_b0:
 
-(i) stable: dR/dv > 0 for every dv, so the speed rises;
-(ii) uncertain: dR/dv < 0 somewhere, at high dv first, so the speed falls;
-(iii) unstable: a speed step changes R by no more than the reward resolution
-    for every dv, so the speed holds and gait selection takes over.
+* (i) stable: dR/dv > 0 for every dv, so the speed rises;
+* (ii) uncertain: dR/dv < 0 somewhere, at high dv first, so the speed falls;
+* (iii) unstable: a speed step changes R by no more than the reward resolution
+  for every dv, so the speed holds and gait selection takes over.
 
-Run ``python -m robot.locomotion.analysis --out out/fig5.png`` for the figure.
+``falling-risk fig5`` draws the figure.
 """
 
 from __future__ import annotations
 
-import argparse
 from dataclasses import dataclass, replace
-from pathlib import Path
 
 import numpy as np
 from scipy.special import expit
@@ -102,23 +100,3 @@ def plot_speed_regions(regions: SpeedRegions, gait: str, path) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
-
-
-def main(argv=None) -> None:
-    parser = argparse.ArgumentParser(description="Draw the paper's Fig. 5 (dR/dv over S and dv) to a PNG.")
-    parser.add_argument("--gait", default="biped")
-    parser.add_argument("--params", help="TOML file of locomotion parameters (Table I by default)")
-    parser.add_argument("--out", default="out/fig5_speed_gradient.png")
-    args = parser.parse_args(argv)
-    params = LocomotionParameters.from_toml(args.params) if args.params else LocomotionParameters()
-    regions = speed_regions(args.gait, params)
-    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    plot_speed_regions(regions, args.gait, args.out)
-    for number, name in ((1, "stable"), (2, "uncertain"), (3, "unstable")):
-        low, high = regions.bounds(number)
-        print(f"region ({'i' * number}) {name:<9} S in [{low:.3f}, {high:.3f}]")
-    print(f"wrote {args.out}")
-
-
-if __name__ == "__main__":
-    main()

@@ -34,6 +34,13 @@ class FallingRiskForecast:
     :meth:`falling_risk.FallingRiskModel.risk_batch`): the layer becomes more
     cautious, never less, and never sees a NaN.
 
+    Parameters
+    ----------
+    model : falling_risk.FallingRiskModel
+        The model; its gaits are the rows of the forecast.
+    on_missing : {"worst_case", "raise"}
+        What a missing reading means, as in :meth:`falling_risk.FallingRiskModel.risk_batch`.
+
     Examples
     --------
     >>> import numpy as np

@@ -28,7 +28,17 @@ from robot.locomotion.speed import SpeedAdjuster
 
 
 class Selection(NamedTuple):
-    """What a decision point decided, and the rewards it decided on."""
+    """What a decision point decided, and the rewards it decided on.
+
+    Parameters
+    ----------
+    gait : str
+        The gait chosen, a_I from now on.
+    previous_gait : str
+        The gait in use before the decision.
+    rewards : dict of str to float
+        R(k, a) of every gait accumulated since the last selection, in reward units (C_R times m/s).
+    """
 
     gait: str
     previous_gait: str
@@ -117,6 +127,16 @@ class LocomotionLayer:
         ----------
         risk : array (n_gaits, N + 1)
             Predicted Falling Risk S(k + n, a), n = 0..N, rows in gait order.
+
+        Returns
+        -------
+        float
+            The commanded speed v_n of the gait in use [m/s].
+
+        Raises
+        ------
+        ValueError
+            If ``risk`` has the wrong shape or a value outside [0, 1] (or NaN).
         """
         risk = np.asarray(risk, dtype=float)
         if risk.shape != self._shape:
@@ -142,7 +162,15 @@ class LocomotionLayer:
         return adjuster.speed_mps
 
     def select(self) -> Selection:
-        """At a decision point: choose the gait (eq. 9), reset the rewards, update v_b (eq. 16)."""
+        """At a decision point: choose the gait (eq. 9), reset the rewards, update v_b (eq. 16).
+
+        With gait selection off the gait stays; a new gait starts at its basis speed.
+
+        Returns
+        -------
+        Selection
+            The gait chosen, the gait before, and the rewards it was chosen on.
+        """
         previous, rewards = self.gait, self.rewards
         self._speeds[previous].update_basis()
         if self.gait_selection:

@@ -34,10 +34,11 @@ from typing import Mapping
 
 import tomli_w
 
+from falling_risk.errors import InvalidInputError
 from robot.tomlfile import load_toml
 
 
-class InvalidParameterError(ValueError):
+class InvalidParameterError(InvalidInputError):
     """A locomotion parameter is out of its range or of the wrong type."""
 
 
@@ -48,6 +49,42 @@ def _table_i_speeds() -> dict[str, float]:
 @dataclass(frozen=True)
 class LocomotionParameters:
     """Table I of the paper (defaults) and the choices it leaves open.
+
+    Parameters
+    ----------
+    reward_coefficient : float
+        C_R of eq. 7: the basic reward is C_R v(a), v in m/s; positive.
+    past_discount : float
+        gamma_R of eq. 6, the weight of the past reward, in [0, 1].
+    future_discount : float
+        gamma_S of eq. 6, the weight of the risk predicted n steps ahead, in [0, 1].
+    transition_discount : float
+        gamma_T of eq. 7, the discount of the basic reward of a gait other than the current one, in [0, 1].
+    horizon_steps : int
+        N, the predicted steps n = 0..N; at least 0.
+    speed_influence_mps : float, optional
+        C_v of eq. 10 [m/s], at least 0; None means C_v = v_b (Table I), so the risk shift is dv in m/s.
+    basis_speed_discount : float
+        gamma_v of the EMA of eq. 15, in [0, 1].
+    transition_time_s : float
+        T_trans, the duration of a gait transition [s]; positive.
+    initial_speed_mps : mapping of str to float
+        v_b0 per gait [m/s], positive; its keys are the gaits, in order.
+    speed_range : tuple of float
+        (low, high): v_n stays in [low v_b0, high v_b0]; 0 < low <= 1 <= high and low < high.
+    stability_demand : float
+        D of eq. 11, the risk at which the penalty is half the basic reward, in [0, 1].
+    penalty_at_zero_risk : float
+        ``|V0(S = 0)| / R0`` of eq. 8, in (0, 0.5); it sets the steepness r (:attr:`penalty_steepness`).
+    speed_step_fraction : float
+        delta v / v_b0 of eq. 13, positive and at most high - low of ``speed_range``.
+    reward_resolution : float
+        A lead of at most this many reward units (C_R times m/s) is a tie (eq. 9); at least 0.
+
+    Raises
+    ------
+    InvalidParameterError
+        If a value is out of its range or of the wrong type; the message names the key.
 
     Examples
     --------
@@ -69,7 +106,7 @@ class LocomotionParameters:
     initial_speed_mps: Mapping[str, float] = field(default_factory=_table_i_speeds)  #: v_b0 per gait
     speed_range: tuple[float, float] = (0.5, 1.5)  #: v_n in [low v_b0, high v_b0]
     stability_demand: float = 0.5  #: D of eq. 11
-    penalty_at_zero_risk: float = 1e-6  #: |V0(S = 0)| / R0, which sets r
+    penalty_at_zero_risk: float = 1e-6  #: ``|V0(S = 0)| / R0``, which sets r
     speed_step_fraction: float = 1 / 16  #: delta v / v_b0
     reward_resolution: float = 0.1  #: a lead of at most this many reward units is a tie
 
@@ -89,12 +126,44 @@ class LocomotionParameters:
         return 2 * math.log(1 / self.penalty_at_zero_risk - 1)
 
     def speed_limits_mps(self, gait: str) -> tuple[float, float]:
-        """[v_b0 / 2, 3 v_b0 / 2] by default (Table I's v_n)."""
+        """[v_b0 / 2, 3 v_b0 / 2] by default (Table I's v_n).
+
+        Parameters
+        ----------
+        gait : str
+            A gait of :attr:`initial_speed_mps`.
+
+        Returns
+        -------
+        tuple of float
+            The lowest and the highest commanded speed v_n [m/s].
+
+        Raises
+        ------
+        InvalidParameterError
+            If the gait has no initial speed.
+        """
         v_b0 = self._initial(gait)
         return self.speed_range[0] * v_b0, self.speed_range[1] * v_b0
 
     def speed_step_mps(self, gait: str) -> float:
-        """delta v of eq. 13."""
+        """delta v of eq. 13.
+
+        Parameters
+        ----------
+        gait : str
+            A gait of :attr:`initial_speed_mps`.
+
+        Returns
+        -------
+        float
+            The speed step delta v [m/s].
+
+        Raises
+        ------
+        InvalidParameterError
+            If the gait has no initial speed.
+        """
         return self.speed_step_fraction * self._initial(gait)
 
     def _initial(self, gait: str) -> float:
@@ -106,12 +175,42 @@ class LocomotionParameters:
 
     @classmethod
     def from_toml(cls, path) -> "LocomotionParameters":
-        """Read parameters from a TOML file; missing keys keep their defaults."""
+        """Read parameters from a TOML file; missing keys keep their defaults.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            A TOML file whose top-level keys are field names (as :meth:`to_toml` writes).
+
+        Returns
+        -------
+        LocomotionParameters
+
+        Raises
+        ------
+        InvalidParameterError
+            If the file cannot be read or parsed, or a key or value is bad; the message names the file.
+        """
         return load_toml(path, cls.from_dict, InvalidParameterError)
 
     @classmethod
     def from_dict(cls, data: Mapping) -> "LocomotionParameters":
-        """Parameters from a mapping with the field names as keys."""
+        """Parameters from a mapping with the field names as keys.
+
+        Parameters
+        ----------
+        data : mapping
+            Field name to value; a missing field keeps its default.
+
+        Returns
+        -------
+        LocomotionParameters
+
+        Raises
+        ------
+        InvalidParameterError
+            If a key is unknown or a value is bad.
+        """
         known = {f.name for f in fields(cls)}
         unknown = sorted(set(data) - known)
         if unknown:
@@ -119,7 +218,13 @@ class LocomotionParameters:
         return cls(**data)
 
     def to_toml(self, path) -> None:
-        """Write every parameter to a TOML file (C_v only when it is set)."""
+        """Write every parameter to a TOML file (C_v only when it is set).
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The file to write (replaced if it exists); :meth:`from_toml` reads it back.
+        """
         data = {k: v for k, v in asdict(self).items() if v is not None}
         data["speed_range"] = list(self.speed_range)
         Path(path).write_text(tomli_w.dumps(data), encoding="utf-8")

@@ -23,6 +23,20 @@ def greedy_choice(rewards: Sequence[float], preferred: int, resolution: float) -
     the lowest index, so the choice is deterministic. The resolution stands
     for the paper's rounding of R (see :mod:`robot.locomotion.parameters`).
 
+    Parameters
+    ----------
+    rewards : sequence of float
+        The reward of each option, in reward units (C_R times m/s).
+    preferred : int
+        The index of the option that wins a tie.
+    resolution : float
+        The largest lead over ``preferred`` that is still a tie, in reward units.
+
+    Returns
+    -------
+    int
+        The index of the chosen option.
+
     Examples
     --------
     >>> greedy_choice([10.2, 10.25, 3.0], preferred=0, resolution=0.1)
@@ -98,11 +112,24 @@ class RewardSelector:
         self.accumulate(step_reward(basic, risk, shift, self._weights, self.params))
 
     def accumulate(self, step_rewards: np.ndarray) -> None:
-        """Add step rewards R0 + sum_n w_n V0 computed elsewhere (eq. 6)."""
+        """Add step rewards R0 + sum_n w_n V0 computed elsewhere (eq. 6).
+
+        Parameters
+        ----------
+        step_rewards : numpy.ndarray
+            What this time step adds to each option's reward, shape (n_options,), in reward units
+            (C_R times m/s); the past rewards are discounted by gamma_R first.
+        """
         self.rewards = self.params.past_discount * self.rewards + step_rewards
 
     def select(self) -> str:
-        """Eq. 9 at a decision point; then every reward is re-initialised."""
+        """Eq. 9 at a decision point; then every reward is re-initialised.
+
+        Returns
+        -------
+        str
+            The option chosen, now :attr:`current`.
+        """
         choice = greedy_choice(self.rewards.tolist(), self.options.index(self.current), self.params.reward_resolution)
         self.current = self.options[choice]
         self.rewards.fill(0.0)

@@ -29,6 +29,13 @@ _RANGE_TOLERANCE_MPS = 1e-12  # speeds are sums of steps; let rounding not shrin
 class SpeedAdjuster:
     """The commanded speed v_n and basis speed v_b of one gait.
 
+    Parameters
+    ----------
+    gait : str
+        The gait, one of ``params.gaits``; both speeds start at its v_b0.
+    params : LocomotionParameters
+        Table I: the speed range, the speed step, the discounts and the penalty.
+
     Examples
     --------
     >>> import numpy as np
@@ -48,19 +55,46 @@ class SpeedAdjuster:
         self._weights = horizon_weights(params.future_discount, params.horizon_steps)
 
     def risk_shift(self, speed_mps: float) -> float:
-        """Eq. 10's C_v dv / v_b for a speed (C_v = v_b by default, so just dv)."""
+        """Eq. 10's C_v dv / v_b for a speed (C_v = v_b by default, so just dv).
+
+        Parameters
+        ----------
+        speed_mps : float
+            A commanded speed v [m/s]; dv = v - v_b.
+
+        Returns
+        -------
+        float
+            The shift added to the predicted Falling Risk in eq. 11 (dv in m/s when C_v = v_b).
+        """
         c_v = self.params.speed_influence_mps
         dv = speed_mps - self.basis_speed_mps
         return dv if c_v is None else c_v * dv / self.basis_speed_mps
 
     def candidates(self) -> tuple[float, float, float]:
-        """v_n - dv, v_n, v_n + dv [m/s] (eq. 13)."""
+        """v_n - dv, v_n, v_n + dv [m/s] (eq. 13).
+
+        Returns
+        -------
+        tuple of float
+            The speeds one step down, held and one step up [m/s], whether or not inside the speed range.
+        """
         return self.speed_mps - self.step_mps, self.speed_mps, self.speed_mps + self.step_mps
 
     def choose(self, rewards) -> int:
         """Eq. 13-15 from the rewards of :meth:`candidates`: set v_n, return the chosen index.
 
         A candidate outside the speed range is never chosen; a tie holds the speed.
+
+        Parameters
+        ----------
+        rewards : numpy.ndarray
+            The reward of each of the three candidates, shape (3,), in reward units (C_R times m/s).
+
+        Returns
+        -------
+        int
+            0 (slow down), 1 (hold) or 2 (speed up).
         """
         low, high = self.low_mps - _RANGE_TOLERANCE_MPS, self.high_mps + _RANGE_TOLERANCE_MPS
         scores = [
@@ -75,7 +109,18 @@ class SpeedAdjuster:
         return choice
 
     def adjust(self, risk: np.ndarray) -> float:
-        """Score the candidates against S(k + n), n = 0..N, and choose (eq. 10-15)."""
+        """Score the candidates against S(k + n), n = 0..N, and choose (eq. 10-15).
+
+        Parameters
+        ----------
+        risk : numpy.ndarray
+            The predicted Falling Risk S(k + n) of this gait, n = 0..N, shape (N + 1,).
+
+        Returns
+        -------
+        float
+            The new commanded speed v_n [m/s].
+        """
         speeds = self.candidates()
         shifts = np.array([self.risk_shift(v) for v in speeds])
         rewards = step_reward(self.params.reward_coefficient * np.array(speeds), np.broadcast_to(risk, (3, len(risk))),

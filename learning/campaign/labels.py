@@ -1,0 +1,230 @@
+"""From simulated episodes to labelled training rows: Z within a horizon, the training table, and splits by episode.
+
+Z (the fall node) is 1 for a sample when the episode's fall, read off the
+physics by :class:`robot.episode.falls.FallDetector`, comes within ``horizon_s``
+after it. Which rows are kept follows from what is known about them:
+
+* an episode that fell: every row up to the fall, Z = 1 in the last
+  ``horizon_s`` before it;
+* an episode that reached the goal: every row, Z = 0 (nothing fell after);
+* an episode that ran out of time: Z = 0, but its last ``horizon_s`` are
+  dropped, since a fall just after the end would make them 1 (censored);
+* a diverged episode (the solver blew up, not the robot) is refused: it says
+  nothing about falls.
+
+Rows logged during a transition are dropped too: the locomotion layer
+neither estimates nor decides then (the paper's Section VI), so the model
+is never asked about them.
+
+The factors Y1..Y3 are labelled from the simulator's privileged ground
+truth (:func:`factor_labels`), each against the x_max of the row's gait:
+
+* Y1, internal model error: the true COG strays from the planned one (in
+  the frame of the feet as they stand) by more than x2_max, the tracking
+  the gait is built to hold;
+* Y2, posture: the true torso tilt is off the gait's posture by more than
+  x3_max, or the true COG is outside the support polygon;
+* Y3, environment beyond the gait's limits: the true step height ahead is
+  more than x6_max, the gait's clearance.
+
+:func:`training_table` labels every episode of a campaign into one table
+of rows in the network's node names, the table every learner of
+:mod:`learning` takes (:mod:`learning.base`).
+
+Training, validation and test sets are split by episode, never by row:
+rows 20 ms apart in one episode are nearly the same, and a split by row
+would test the model on the episodes it learned from.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+
+#: Episode outcomes that carry labels (see the module docstring).
+LABELLED_OUTCOMES = ("fall", "goal", "timeout")
+#: The modes of the episode log in which the locomotion layer reads Falling Risk.
+ESTIMATING_MODES = ("walking", "stopping")
+SPLITS = ("train", "validation", "test")
+
+
+def fall_labels(log: pd.DataFrame, outcome: str, horizon_s: float) -> pd.DataFrame:
+    """The rows of one episode's log that carry a label, with the label Z (0/1) added.
+
+    Parameters
+    ----------
+    log : pandas.DataFrame
+        :attr:`robot.episode.Episode.log`: needs ``time_s``, ``mode`` and
+        ``fall``.
+    outcome : str
+        The episode's outcome (``Episode.summary["outcome"]``).
+    horizon_s : float
+        H: a sample is labelled 1 when the fall comes at most this long after it.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The kept rows (see the module docstring), renumbered from 0, with the column ``Z`` (int8, 0 or 1).
+
+    Raises
+    ------
+    ValueError
+        For a diverged (or unknown) outcome, a horizon that is not positive
+        and finite, missing columns, or a log whose fall flag contradicts
+        its outcome.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> log = pd.DataFrame({"time_s": [0.0, 0.5, 1.0, 1.5, 2.0], "mode": "walking",
+    ...                     "fall": [False, False, False, False, True]})
+    >>> fall_labels(log, "fall", horizon_s=1.0)["Z"].tolist()
+    [0, 0, 1, 1, 1]
+    >>> fall_labels(log.assign(fall=False), "timeout", horizon_s=1.0)["time_s"].tolist()  # the end is censored
+    [0.0, 0.5, 1.0]
+    """
+    if outcome not in LABELLED_OUTCOMES:
+        raise ValueError(f"outcome: only {LABELLED_OUTCOMES} episodes carry labels, got {outcome!r}")
+    if not (isinstance(horizon_s, (int, float)) and math.isfinite(horizon_s) and horizon_s > 0):
+        raise ValueError(f"horizon_s: must be positive and finite, got {horizon_s!r}")
+    missing = [column for column in ("time_s", "mode", "fall") if column not in log.columns]
+    if missing:
+        raise ValueError(f"log: missing column(s) {missing}")
+    falls = log["time_s"][log["fall"].astype(bool)]
+    if outcome == "fall" and falls.empty:
+        raise ValueError("log: the outcome is a fall but no row is flagged as one")
+    if outcome != "fall" and not falls.empty:
+        raise ValueError(f"log: a row is flagged as a fall but the outcome is {outcome!r}")
+    time_s = log["time_s"].to_numpy(dtype=float)
+    if outcome == "fall":
+        fall_s = float(falls.iloc[0])
+        keep = time_s <= fall_s
+        z = (fall_s - time_s <= horizon_s).astype(np.int8)
+    else:
+        keep = time_s <= time_s[-1] - horizon_s if outcome == "timeout" else np.ones(len(log), dtype=bool)
+        z = np.zeros(len(log), dtype=np.int8)
+    keep &= log["mode"].isin(ESTIMATING_MODES).to_numpy()
+    return log.assign(Z=z)[keep].reset_index(drop=True)
+
+
+def factor_labels(rows: pd.DataFrame, limits) -> pd.DataFrame:
+    """``rows`` with Y1..Y3 (0/1) labelled from the privileged ground truth (see the module docstring).
+
+    ``rows`` needs ``gait``, ``cog_error_true_m``, ``tilt_error_true_rad``,
+    ``support_margin_m`` (NaN: no limb loaded, not counted as outside) and
+    ``step_height_ahead_true_m``; ``limits`` is a
+    :class:`falling_risk.limits.GaitLimits` with nodes X2, X3 and X6.
+
+    Parameters
+    ----------
+    rows : pandas.DataFrame
+        Rows of an episode log with the ground-truth columns above: the COG error [m], the tilt error [rad],
+        the support margin [m] and the step height ahead [m].
+    limits : GaitLimits
+        x_max per gait: x2_max [m], x3_max [rad] and x6_max [m] are the thresholds of Y1, Y2 and Y3.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``rows`` with the columns ``Y1``, ``Y2`` and ``Y3`` (int8, 0 or 1) added.
+
+    Raises
+    ------
+    ValueError
+        If a ground-truth column is missing.
+    """
+    needed = ("gait", "cog_error_true_m", "tilt_error_true_rad", "support_margin_m", "step_height_ahead_true_m")
+    missing = [c for c in needed if c not in rows.columns]
+    if missing:
+        raise ValueError(f"rows: missing ground-truth column(s) {missing}")
+    x_max = limits.x_max_of(rows["gait"])  # (rows, measured nodes)
+    limit = {node: x_max[:, list(limits.nodes).index(node)] for node in ("X2", "X3", "X6")}
+
+    def column(name):
+        return rows[name].to_numpy(dtype=float)
+
+    outside = column("support_margin_m") < 0  # False where NaN
+    return rows.assign(
+        Y1=(column("cog_error_true_m") > limit["X2"]).astype(np.int8),
+        Y2=((column("tilt_error_true_rad") > limit["X3"]) | outside).astype(np.int8),
+        Y3=(np.abs(column("step_height_ahead_true_m")) > limit["X6"]).astype(np.int8),
+    )
+
+
+def training_table(episodes, limits, horizon_s: float) -> tuple[pd.DataFrame, dict]:
+    """Labelled rows of every episode, and the fall time of each episode that fell.
+
+    Parameters
+    ----------
+    episodes : iterable of (episode id, log DataFrame, outcome)
+        As :func:`robot.episode.run_episode` gives them; diverged episodes
+        are left out.
+    limits : GaitLimits
+        The log's reading columns (:attr:`~falling_risk.GaitLimits.columns`,
+        x1..x6), the table's node names for them, and their x_max.
+    horizon_s : float
+        H of the fall label Z.
+
+    Returns
+    -------
+    rows : pandas.DataFrame
+        ``episode``, ``time_s``, the measured nodes (raw readings), ``gait``,
+        Y1..Y3 and Z. Rows with a reading missing (the laser sees nothing
+        there) are dropped: the fits need every reading.
+    fall_times_s : dict
+        Episode -> time of its fall [s].
+    """
+    tables, fall_times_s = [], {}
+    for episode, log, outcome in episodes:
+        if outcome == "diverged":
+            continue
+        labelled = factor_labels(fall_labels(log, outcome, horizon_s), limits)
+        if outcome == "fall":
+            fall_times_s[episode] = float(log.loc[log["fall"].astype(bool), "time_s"].iloc[0])
+        renamed = labelled.rename(columns=dict(zip(limits.columns, limits.nodes)))
+        tables.append(renamed[["time_s", *limits.nodes, "gait", "Y1", "Y2", "Y3", "Z"]].assign(episode=episode))
+    rows = pd.concat(tables, ignore_index=True)
+    return rows[np.isfinite(rows[list(limits.nodes)]).all(axis=1)].reset_index(drop=True), fall_times_s
+
+
+def split_by_episode(episodes, fractions=(0.6, 0.2, 0.2), seed: int = 0) -> dict:
+    """Assign each episode to one of :data:`SPLITS`, in the given fractions, at random but by ``seed``.
+
+    Parameters
+    ----------
+    episodes : iterable
+        Episode identifiers (their indices or seeds); repeats are one episode.
+    fractions : three floats
+        Shares of train, validation and test; they must sum to 1. Each set
+        gets ``round(share * n)`` episodes, the test set what is left.
+    seed : int
+        The same seed and the same episodes give the same split.
+
+    Returns
+    -------
+    dict
+        Episode identifier -> ``"train"``, ``"validation"`` or ``"test"``.
+
+    Raises
+    ------
+    ValueError
+        If ``fractions`` is not three non-negative shares summing to 1.
+
+    Examples
+    --------
+    >>> split = split_by_episode(range(10), seed=1)
+    >>> sorted(split.values()).count("test"), len(split)
+    (2, 10)
+    """
+    ids = sorted(set(episodes))
+    fractions = tuple(float(f) for f in fractions)
+    if len(fractions) != len(SPLITS) or min(fractions) < 0 or not math.isclose(sum(fractions), 1.0):
+        raise ValueError(f"fractions: three non-negative shares summing to 1, got {fractions}")
+    order = np.random.default_rng(seed).permutation(len(ids))
+    n_train = round(fractions[0] * len(ids))
+    n_validation = min(round(fractions[1] * len(ids)), len(ids) - n_train)
+    names = np.array(["train"] * n_train + ["validation"] * n_validation
+                     + ["test"] * (len(ids) - n_train - n_validation))
+    return {ids[i]: str(names[rank]) for rank, i in enumerate(order)}

@@ -1,0 +1,260 @@
+"""The offline training pipeline: from a campaign config to a model file and its evaluation report.
+
+``falling-risk train CONFIG --out DIR`` calls :func:`train`, which runs (or
+resumes) the campaign (:mod:`learning.campaign`) into ``DIR/episodes``,
+labels its episodes for each horizon H
+(:func:`learning.campaign.labels.training_table`), splits them by episode,
+learns a structure within the core's layers on the training episodes
+(:class:`learning.structure.StructureSearch`), fits the CPTs of that
+structure and of the paper's Fig. 4 by EM on labelled factors
+(:func:`fit_networks`), keeps the one with the higher held-out likelihood
+on the validation episodes, and compares it with the baselines
+(:func:`fit_baselines`) on the test episodes
+(:func:`learning.evaluation.compare`). The learners are compared through
+one mapping, name -> fitted estimator, in the order of the report's rows:
+``learned network``, then the baselines ``hand-set``, ``logistic``,
+``boosting`` and ``threshold``. It writes
+
+* ``model.bifxml`` and ``model.json``: the model (``falling_risk.load_model``),
+  fitted for the first horizon;
+* ``report.md`` and ``calibration_H*.png``: the scores of every model on the
+  test episodes, per horizon;
+* ``campaign.toml``: the config the model came from.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+import tomli_w
+from sklearn.ensemble import HistGradientBoostingClassifier
+from sklearn.linear_model import LogisticRegression
+from sklearn.pipeline import make_pipeline
+from sklearn.preprocessing import StandardScaler
+
+from falling_risk import paper_model, save_model
+from falling_risk.model import FallingRiskModel
+from falling_risk.progress import progress as progress_bar
+from falling_risk.structure import NetworkStructure
+from learning.base import InvalidTrainingDataError
+from learning.baselines import FixedModel, ReadingsClassifier, ThresholdRule
+from learning.campaign import load_logs, load_manifest, run_campaign
+from learning.campaign.conditions import CampaignConfig, load_campaign_config
+from learning.campaign.labels import split_by_episode, training_table
+from learning.cpt import CPTEstimator
+from learning.em import SoftEvidenceEM
+from learning.evaluation import compare, plot_calibration
+from learning.structure import StructureSearch
+
+#: Horizons H of the label Z [s]. The model written is fitted for the first: 5 s of warning is what the
+#: locomotion layer needs (docs/learning.md, "The shipped model"); 1 s and 0.5 s are scored for the report.
+HORIZONS_S = (5.0, 1.0, 0.5)
+#: The stages of every horizon, as the progress bar counts them.
+STAGES = ("labels", "structure", "networks", "baselines", "scores")
+
+
+def episodes_of(out_dir) -> list:
+    """(episode, log, outcome) of every finished, not diverged episode of a campaign directory.
+
+    Parameters
+    ----------
+    out_dir : str or os.PathLike
+        A campaign's output directory (:func:`learning.campaign.run_campaign`).
+
+    Returns
+    -------
+    list of tuple
+        (episode index, its log rows renumbered from 0, its outcome) per episode, in episode order: what
+        :func:`learning.campaign.labels.training_table` takes.
+    """
+    outcomes = load_manifest(out_dir)["outcome"]
+    return [(int(e), log.reset_index(drop=True), outcomes[e]) for e, log in load_logs(out_dir).groupby("episode")]
+
+
+def start_model(structure: NetworkStructure, train: pd.DataFrame, hand_set: FallingRiskModel) -> FallingRiskModel:
+    """Where EM starts for ``structure``: the hand-set model for Fig. 4's; for another, CPT counts on ``train``
+    with every reading read as its most probable state.
+
+    Parameters
+    ----------
+    structure : NetworkStructure
+        The structure to fit.
+    train : pandas.DataFrame
+        The training table, factors labelled.
+    hand_set : FallingRiskModel
+        The hand-set model: the start for its own structure, and the x_max table of every other.
+
+    Returns
+    -------
+    FallingRiskModel
+        The start model of EM for ``structure``.
+    """
+    if structure == hand_set.structure:
+        return hand_set
+    return CPTEstimator(structure, hand_set.limits, measured="readings").fit(train).model_
+
+
+def fit_networks(train: pd.DataFrame, structures: dict, hand_set: FallingRiskModel,
+                 max_iterations: int = 50) -> dict[str, SoftEvidenceEM]:
+    """Every structure's CPTs fitted by EM on ``train`` (factors labelled), from :func:`start_model`.
+
+    Parameters
+    ----------
+    train : pandas.DataFrame
+        The training table.
+    structures : dict of str to NetworkStructure
+        Name -> structure.
+    hand_set : FallingRiskModel
+        The hand-set model: the start for its own structure, and the x_max table of every fit.
+    max_iterations : int
+        Of :class:`~learning.em.SoftEvidenceEM`.
+
+    Returns
+    -------
+    dict of str to SoftEvidenceEM
+        Name -> the fitted estimator, in the order of ``structures``.
+    """
+    return {name: SoftEvidenceEM(start_model(structure, train, hand_set), max_iterations=max_iterations).fit(train)
+            for name, structure in structures.items()}
+
+
+def fit_baselines(train: pd.DataFrame, hand_set: FallingRiskModel) -> dict:
+    """The baselines of the report (:mod:`learning.baselines`), fitted on ``train``, in the order of its rows.
+
+    Parameters
+    ----------
+    train : pandas.DataFrame
+        The training table.
+    hand_set : FallingRiskModel
+        The ``hand-set`` baseline itself, and the measured nodes, gaits and x_max of the others.
+
+    Returns
+    -------
+    dict of str to estimator
+        ``hand-set``, ``logistic``, ``boosting``, ``threshold``.
+    """
+    limits = hand_set.limits
+    baselines = {
+        "hand-set": FixedModel(hand_set),
+        "logistic": ReadingsClassifier(make_pipeline(StandardScaler(), LogisticRegression(max_iter=1000)), limits),
+        "boosting": ReadingsClassifier(HistGradientBoostingClassifier(random_state=0), limits),
+        "threshold": ThresholdRule(limits),
+    }
+    return {name: baseline.fit(train) for name, baseline in baselines.items()}
+
+
+def train(config, out_dir, horizons_s=HORIZONS_S, workers: int | None = None, split_seed: int = 0,
+          progress: bool = False) -> dict:
+    """Run the pipeline (see the module docstring).
+
+    Parameters
+    ----------
+    config : CampaignConfig, str or path
+        The campaign: a config, a TOML path, or a bundled campaign's name.
+    out_dir : str or path
+        Where the episodes (``episodes/``, resumed), the model, the report
+        and the config go.
+    horizons_s : sequence of float
+        H of the label Z [s], one report section each; the model written is
+        fitted for the first.
+    workers : int, optional
+        Local worker processes of the campaign (default: one per core).
+    split_seed : int
+        Seed of the split by episode into train, validation and test.
+    progress : bool
+        Progress bars on a terminal: the campaign's, then one over horizons x :data:`STAGES`.
+
+    Returns
+    -------
+    dict
+        What the report says, as plain data.
+
+    Raises
+    ------
+    InvalidTrainingDataError
+        If the training episodes of a horizon hold no row with a fall within
+        H, or none without.
+    """
+    out = Path(out_dir)
+    config = config if isinstance(config, CampaignConfig) else load_campaign_config(config)
+    run_campaign(config, out / "episodes", workers=workers, progress=progress)
+    episodes = episodes_of(out / "episodes")
+    hand_set = paper_model()
+    split = split_by_episode([e for e, _, _ in episodes], seed=split_seed)
+    report = {"episodes": len(episodes), "outcomes": pd.Series([o for *_, o in episodes]).value_counts().to_dict(),
+              "split": pd.Series(split).value_counts().to_dict(), "horizons": {}}
+    chosen = None
+    with progress_bar(total=len(horizons_s) * len(STAGES), desc="training", unit="stage", enabled=progress) as bar:
+        for horizon_s in horizons_s:
+            entry, model = _horizon(episodes, split, horizon_s, hand_set, out, bar)
+            model.cpt_source = f"learned from campaign {config.name!r}: Z = a fall within {horizon_s:g} s"
+            report["horizons"][f"{horizon_s:g} s"] = entry
+            chosen = chosen or model
+    save_model(chosen, out / "model")
+    (out / "campaign.toml").write_text(tomli_w.dumps(config.to_dict()), encoding="utf-8")
+    (out / "report.md").write_text(_markdown(report), encoding="utf-8")
+    return report
+
+
+def _horizon(episodes, split: dict, horizon_s: float, hand_set: FallingRiskModel, out: Path, bar):
+    """One horizon's report entry and chosen model; ``bar`` advances by one at the end of every stage."""
+
+    def done(stage: str) -> None:
+        bar.set_postfix_str(f"H = {horizon_s:g} s: {stage}", refresh=False)
+        bar.update()
+
+    rows, fall_times_s = training_table(episodes, hand_set.limits, horizon_s)
+    part = rows["episode"].map(split)
+    train_rows, validation, test = (rows[part == name] for name in ("train", "validation", "test"))
+    if train_rows["Z"].nunique() != 2:
+        raise InvalidTrainingDataError(
+            f"H = {horizon_s:g} s: the training episodes need rows with and without a fall within H, got Z in "
+            f"{sorted(train_rows['Z'].unique().tolist())}; the campaign must produce falls (harder terrain, "
+            "pushes, more episodes)")
+    done("labels")
+    learned = StructureSearch(hand_set.limits).fit(train_rows).structure_
+    done("structure")
+    networks = fit_networks(train_rows, {"Fig. 4": hand_set.structure, "learned": learned}, hand_set)
+    likelihood = {name: network.score(validation) for name, network in networks.items()}
+    best = max(likelihood, key=likelihood.get)
+    done("networks")
+    learners = {"learned network": networks[best], **fit_baselines(train_rows, hand_set)}
+    done("baselines")
+    entry = {"rows": {"train": len(train_rows), "validation": len(validation), "test": len(test)},
+             "falls in test": int(sum(e in fall_times_s for e in test["episode"].unique())),
+             "structure": {name: dict(network.model_.structure.parents) for name, network in networks.items()},
+             "validation log-likelihood": {name: round(value, 4) for name, value in likelihood.items()},
+             "chosen": best}
+    if test["Z"].nunique() == 2:
+        risks = {name: learner.predict_proba(test)[:, 1] for name, learner in learners.items()}
+        entry["scores"] = compare(risks, test, fall_times_s).round(4).reset_index().to_dict(orient="records")
+        plot_calibration({name: (test["Z"].to_numpy(), risk) for name, risk in risks.items()},
+                         out / f"calibration_H{horizon_s:g}.png")
+    else:
+        entry["scores"] = "the test episodes hold no fall (or nothing but falls): nothing to score"
+    done("scores")
+    return entry, networks[best].model_
+
+
+def _markdown(report: dict) -> str:
+    lines = ["# Training report", "",
+             f"Episodes: {report['episodes']} ({report['outcomes']}); split by episode: {report['split']}.", ""]
+    for horizon, entry in report["horizons"].items():
+        lines += [f"## Z = a fall within {horizon}", "",
+                  f"Rows {entry['rows']}; falls among the test episodes: {entry['falls in test']}.",
+                  f"Validation log-likelihood per row: {entry['validation log-likelihood']}; chosen: {entry['chosen']}.",
+                  f"Structures: {entry['structure']}.", ""]
+        if isinstance(entry["scores"], str):
+            lines += [entry["scores"], ""]
+        else:
+            lines += [_table(entry["scores"]), "",
+                      f"![calibration](calibration_H{horizon.removesuffix(' s')}.png)", ""]
+    return "\n".join(lines)
+
+
+def _table(records: list[dict]) -> str:
+    """A Markdown table of rows of equal keys."""
+    keys = list(records[0])
+    return "\n".join(["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
+                     + ["| " + " | ".join(str(r[k]) for k in keys) + " |" for r in records])

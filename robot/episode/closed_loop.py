@@ -1,0 +1,95 @@
+"""The paper's experiment end to end: a course driven by the locomotion layer.
+
+At every decision point the robot reads Falling Risk for every gait over
+the horizon (its current errors and the laser scan ahead), picks the gait
+(strategy I) and adjusts the speed (strategy II); see
+:class:`robot.episode.policy.LocomotionPolicy`. For comparison it can run strategy I
+alone, strategy II alone, or a fixed gait at a fixed speed (``--strategy``).
+
+``falling-risk course --course paper_experiment --out out/paper_course``
+writes the per-period log and the decisions (parquet), a figure in the
+style of the paper's Fig. 10 (PNG), and prints the travel time and the
+number of falls (the figure: :func:`robot.episode.plots.plot_fig10`).
+"""
+
+from __future__ import annotations
+
+from falling_risk import FallingRiskModel, load_model
+from falling_risk.bundled import HANDSET_MODEL
+from robot.episode.policy import LocomotionPolicy
+from robot.episode.runner import Episode, EpisodeConfig, run_episode
+from robot.gait.switcher import WALKERS, check_gait
+from robot.locomotion.forecast import FallingRiskForecast
+from robot.locomotion.parameters import LocomotionParameters
+
+#: The course runs' default model: the hand-set one. With Table I's D = 1/2, the learned default model's
+#: calibrated risk crosses D less than a second before a fall on the cushions (docs/closed_loop.md).
+COURSE_MODEL = HANDSET_MODEL
+
+#: --strategy -> (gait selection, speed adjustment); "fixed" runs neither.
+STRATEGIES = {"both": (True, True), "selection": (True, False), "speed": (False, True), "fixed": (False, False)}
+
+
+def locomotion_policy(model: FallingRiskModel, strategy: str = "both", params: LocomotionParameters | None = None,
+                      initial_gait: str = "biped") -> LocomotionPolicy:
+    """The closed loop on ``model``: the locomotion layer deciding on its Falling Risk at every decision point.
+
+    Parameters
+    ----------
+    model : FallingRiskModel
+        Its gaits must be walkers' (:data:`robot.gait.switcher.WALKERS`).
+    strategy : str
+        A key of :data:`STRATEGIES`: which of gait selection and speed adjustment run.
+    params : LocomotionParameters, optional
+        Table I by default.
+    initial_gait : str
+        The gait the robot starts in.
+
+    Returns
+    -------
+    LocomotionPolicy
+
+    Raises
+    ------
+    ValueError
+        An unknown strategy, or a gait of the model that no walker takes.
+    """
+    if strategy not in STRATEGIES:
+        raise ValueError(f"strategy: expected one of {sorted(STRATEGIES)}, got {strategy!r}")
+    selection, speed = STRATEGIES[strategy]
+    lengths = {gait: WALKERS[check_gait(gait)].step_length_m for gait in model.gaits}
+    return LocomotionPolicy(FallingRiskForecast(model), lengths, params, initial_gait, selection, speed)
+
+
+def run_course(course: str = "paper_experiment", model: FallingRiskModel | None = None, strategy: str = "both",
+               params: LocomotionParameters | None = None, seed: int = 0, duration_s: float = 400.0,
+               progress: bool = False) -> Episode:
+    """One closed-loop run of ``course``.
+
+    Parameters
+    ----------
+    course : str or Course
+        A bundled course's name, a course TOML path, or a :class:`~robot.sim.course.Course`.
+    model : FallingRiskModel, optional
+        The Falling Risk the layer decides on; the hand-set paper model (``COURSE_MODEL``) by default.
+    strategy : str
+        A key of :data:`STRATEGIES`.
+    params : LocomotionParameters, optional
+        Table I by default.
+    seed : int
+        Of the sensor noise and of rough ground.
+    duration_s : float
+        The longest simulated time [s].
+    progress : bool
+        A bar over simulated time, on a terminal.
+
+    Returns
+    -------
+    Episode
+    """
+    model = model or load_model(COURSE_MODEL)
+    params = params or LocomotionParameters()
+    policy = locomotion_policy(model, strategy, params)
+    config = EpisodeConfig(course=course, gait="biped", speed_mps=params.initial_speed_mps["biped"], seed=seed,
+                           duration_s=duration_s, transition_s=params.transition_time_s)
+    return run_episode(config, policy, progress=progress)

@@ -1,0 +1,225 @@
+"""What the robot does at a decision point: keep a schedule, or ask the locomotion layer.
+
+The episode runner calls a policy at every decision point of the gait in use
+(double support for the biped, all four limbs down for the crawl) with a
+:class:`DecisionPoint`, and gets back a :class:`Decision`: the gait to use
+and the speed of the next step. Two policies:
+
+* :class:`SpeedSchedule`: a fixed gait at a constant speed, or a speed that
+  is a function of time (open loop, for campaigns and comparisons);
+* :class:`LocomotionPolicy`: the paper's closed loop. It predicts the
+  measurement vector of every gait over the next N + 1 steps (the current
+  errors x1..x4, and x5, x6 from the laser at the positions that gait would
+  reach), reads Falling Risk for all of them in one call, and runs strategy
+  II (:meth:`LocomotionLayer.update`) and strategy I
+  (:meth:`LocomotionLayer.select`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from robot.episode.measurements import MEASUREMENTS
+from robot.locomotion.layer import LocomotionLayer
+from robot.locomotion.parameters import LocomotionParameters
+from robot.sim.laser import Scan, terrain_ahead
+
+
+@dataclass(frozen=True)
+class DecisionPoint:
+    """What the robot knows at a decision point.
+
+    Parameters
+    ----------
+    time_s : float
+        The simulation time [s].
+    gait : str
+        The gait in use.
+    speed_mps : float
+        The speed the walker is commanded now [m/s].
+    cog_x_m : float
+        The robot's centre of gravity along the course, x [m] from the start.
+    errors : numpy.ndarray
+        x1..x4 (ZMP error [m], COG error [m], tilt error [rad], tilt rate [rad/s]) averaged over the samples
+        since the last decision point, shape (4,).
+    scan : Scan or None
+        The latest laser scan (None before the first one).
+    """
+
+    time_s: float
+    gait: str
+    speed_mps: float
+    cog_x_m: float
+    errors: np.ndarray
+    scan: Scan | None
+
+
+@dataclass(frozen=True)
+class Decision:
+    """The gait and the speed [m/s] of the next step, and what they were decided on (for the log).
+
+    Parameters
+    ----------
+    gait : str
+        The gait to walk in; another than the one in use makes the robot stop and change to it.
+    speed_mps : float
+        The speed of the next step [m/s].
+    details : dict
+        Column name -> value, added to the decision's row in ``Episode.decisions`` (empty by default).
+    """
+
+    gait: str
+    speed_mps: float
+    details: dict = field(default_factory=dict)
+
+
+class SpeedSchedule:
+    """A fixed gait at a speed that is a constant or a function of time [s] -> [m/s].
+
+    Parameters
+    ----------
+    gait : str
+        The gait of every decision.
+    speed_mps : float or callable
+        A constant speed [m/s], or a function of the decision point's time [s] -> speed [m/s].
+
+    Examples
+    --------
+    >>> policy = SpeedSchedule("biped", lambda t: 0.04 if t < 10 else 0.08)
+    >>> policy.decide(DecisionPoint(12.0, "biped", 0.04, 0.5, np.zeros(4), None)).speed_mps
+    0.08
+    """
+
+    def __init__(self, gait: str, speed_mps: float | Callable[[float], float]):
+        self.gait = gait
+        self.speed = speed_mps if callable(speed_mps) else (lambda _t: float(speed_mps))
+
+    def decide(self, point: DecisionPoint) -> Decision:
+        """The schedule's gait, at its speed at the decision point's time.
+
+        Parameters
+        ----------
+        point : DecisionPoint
+            The decision point; only its time is read.
+
+        Returns
+        -------
+        Decision
+            The gait and the speed [m/s] of the next step, no details.
+        """
+        return Decision(self.gait, float(self.speed(point.time_s)))
+
+
+class LocomotionPolicy:
+    """Strategies I and II of the paper on the simulated robot.
+
+    Parameters
+    ----------
+    forecast : RiskForecast
+        Falling Risk of every gait from per-gait horizon measurements, for
+        example ``FallingRiskForecast(falling_risk.load_model(...))``.
+    step_length_m : dict
+        Per gait, a function speed [m/s] -> how far [m] that gait advances in
+        one time step k (between two of its decision points): the biped's
+        step length is speed x step period, the crawl advances half a stride
+        per COG shift at any speed. Step n of the horizon is n such lengths
+        ahead of the robot.
+    params : LocomotionParameters
+        Table I.
+    initial_gait : str
+    gait_selection, speed_adjustment : bool
+        Strategy I and strategy II on or off, to compare as the paper does.
+    """
+
+    def __init__(self, forecast, step_length_m: dict[str, Callable[[float], float]],
+                 params: LocomotionParameters | None = None,
+                 initial_gait: str = "biped", gait_selection: bool = True, speed_adjustment: bool = True):
+        self.params = params or LocomotionParameters()
+        self.layer = LocomotionLayer(self.params, initial_gait, gait_selection, speed_adjustment)
+        if tuple(forecast.gaits) != self.layer.gaits:
+            raise ValueError(f"forecast: its gaits {forecast.gaits} are not the layer's {self.layer.gaits}")
+        missing = set(self.layer.gaits) - set(step_length_m)
+        if missing:
+            raise ValueError(f"step_length_m: no step length for gait(s) {sorted(missing)}")
+        self.forecast = forecast
+        self.step_length_m = dict(step_length_m)
+        self._steps = np.arange(self.params.horizon_steps + 1)
+        self._last_errors: dict[str, np.ndarray] = {}  # x1..x4 of each gait at its last decision point
+
+    @property
+    def gait(self) -> str:
+        """The gait in use, as the locomotion layer has it."""
+        return self.layer.gait
+
+    def horizon_measurements(self, point: DecisionPoint) -> np.ndarray:
+        """x1..x6 for every gait and step n = 0..N ahead, shape (n_gaits, N + 1, 6).
+
+        Ahead of the robot, gait a advances by its step length at its speed
+        (v_n for the gait in use, v_b for the others) per step. The errors
+        x1..x4 cannot be predicted, so every step keeps the current ones. A
+        gait not in use has no errors of its own now: it takes those it last
+        had when in use (the current ones until it has been used). The errors
+        of one gait, measured against its own references, say little about
+        another: 0.08 m of crawl ZMP error read against the biped's x1_max
+        kept the biped's risk near 0.7 and the robot crawling on flat ground.
+        With no scan yet, or where the scan does not reach, x5 and x6 are NaN:
+        the forecast reads that as the worst case.
+
+        Parameters
+        ----------
+        point : DecisionPoint
+            The decision point: the gait in use, its errors x1..x4, the COG x [m] and the laser scan.
+
+        Returns
+        -------
+        numpy.ndarray
+            x1..x6 in m, m, rad, rad/s, rad, m; shape (n_gaits, N + 1, 6), gaits in the layer's order.
+        """
+        gaits = self.layer.gaits
+        rows = np.full((len(gaits), len(self._steps), 6), np.nan)
+        self._last_errors[point.gait] = np.asarray(point.errors, dtype=float)
+        for g, gait in enumerate(gaits):
+            rows[g, :, :4] = self._last_errors.get(gait, point.errors)
+            speed = self.layer.speed_mps if gait == self.layer.gait else self.layer.basis_speed_mps[gait]
+            positions = point.cog_x_m + self._steps * self.step_length_m[gait](speed)
+            if point.scan is not None:
+                rows[g, :, 4], rows[g, :, 5] = terrain_ahead(point.scan, positions)
+        return rows
+
+    def decide(self, point: DecisionPoint) -> Decision:
+        """One decision point: predict, then update (strategy II) and select (strategy I).
+
+        Parameters
+        ----------
+        point : DecisionPoint
+            The decision point; its gait must be the layer's.
+
+        Returns
+        -------
+        Decision
+            The gait selected and the speed v_n [m/s]; its details hold the readings decided on, the risk now
+            and the peak over the horizon, the reward and the basis speed of every gait.
+
+        Raises
+        ------
+        ValueError
+            If the robot's gait is not the layer's.
+        """
+        if point.gait != self.layer.gait:
+            raise ValueError(f"point.gait: the robot is in {point.gait!r} but the layer in {self.layer.gait!r}")
+        measurements = self.horizon_measurements(point)
+        risk = self.forecast(measurements)
+        self.layer.update(risk)
+        selection = self.layer.select()
+        now = measurements[self.layer.gaits.index(point.gait), 0]
+        details = {
+            **{f"decision_{column}": float(v) for column, v in zip(MEASUREMENTS, now)},
+            **{f"risk_{g}": float(risk[i, 0]) for i, g in enumerate(self.layer.gaits)},
+            **{f"peak_risk_{g}": float(risk[i].max()) for i, g in enumerate(self.layer.gaits)},
+            **{f"reward_{g}": r for g, r in selection.rewards.items()},
+            **{f"basis_speed_{g}_mps": v for g, v in self.layer.basis_speed_mps.items()},
+        }
+        return Decision(selection.gait, self.layer.speed_mps, details)

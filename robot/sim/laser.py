@@ -1,0 +1,246 @@
+"""The neck-mounted laser range finder, and the terrain ahead (x5, x6) from its scan.
+
+The paper mounts the laser "perpendicular to the ground": its scan plane is
+the robot's sagittal plane. Beams lie in the sensor frame's x-z plane at
+angles phi from its +x axis, positive towards -z (downwards), 0.36 deg apart
+over 240 deg: 667 beams at phi = (i - 333) 0.36 deg. With the sensor frame
+level (x forward, z up) the lower half of the fan sweeps the ground from the
+horizon ahead, through straight down, to 30 deg behind the vertical.
+
+Readings are ranges quantised to the laser's 10 mm accuracy
+(``body_spec.LASER_ACCURACY_M``), after optional Gaussian noise; a beam with
+nothing within ``LASER_MAX_RANGE_M`` returns NaN. The beams are cast against a
+Bullet collision group that holds only the terrain, whatever detector the
+world uses: only the DART and Bullet detectors answer ray casts
+(docs/dart_facts.md), and a terrain-only group cannot see the robot's own
+limbs.
+
+:func:`terrain_ahead` turns a scan into the Falling Risk model's two
+environmental measurements at x positions ahead (see its docstring for the
+rule): x5, the ground slope [rad], and x6, the step height [m]. The
+quantisation makes 10 mm cushions nearly invisible, as in the paper, while
+50 mm steps stand out.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import dartpy as dart
+import numpy as np
+
+from robot.sim import body_spec as spec
+
+FOOT_LENGTH_M = spec.SOLE.size_m[0]  #: x6 looks at the height change under one foot
+
+
+def sensor_pose(position_m, pitch_rad: float = 0.0) -> np.ndarray:
+    """World-from-sensor transform (4 x 4) of a laser at ``position_m`` pitched by ``pitch_rad``.
+
+    Positive pitch tilts the sensor's +x axis (the centre beam) down.
+
+    Examples
+    --------
+    >>> sensor_pose([0.0, 0.0, 0.95], math.pi / 2)[:3, 0].round(6).tolist()  # centre beam straight down
+    [0.0, 0.0, -1.0]
+    """
+    c, s = math.cos(pitch_rad), math.sin(pitch_rad)
+    pose = np.eye(4)
+    pose[:3, :3] = [[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]]
+    pose[:3, 3] = position_m
+    return pose
+
+
+def terrain_collision_group(skeletons):
+    """A Bullet collision group holding only the shapes of ``skeletons``, for ray casts.
+
+    Returns the detector with the group: keep both (and the skeletons)
+    alive while ray casting, since the group refers to them.
+    """
+    detector = dart.collision.BulletCollisionDetector()
+    group = detector.createCollisionGroup()
+    for skeleton in skeletons:
+        group.addShapeFramesOf(skeleton)
+    return detector, group
+
+
+@dataclass(frozen=True)
+class Scan:
+    """One sweep: where it was taken from and what each beam read.
+
+    ``origin_m`` is the sensor position, ``directions`` the unit beam
+    directions (n_beams, 3) in the world, ``ranges_m`` the readings (NaN: no
+    return within the maximum range).
+    """
+
+    origin_m: np.ndarray
+    directions: np.ndarray
+    ranges_m: np.ndarray
+
+    @property
+    def points_m(self) -> np.ndarray:
+        """Every beam's hit point in the world (n_beams, 3), NaN where there was no return."""
+        return self.origin_m + self.ranges_m[:, None] * self.directions
+
+    @property
+    def hits_m(self) -> np.ndarray:
+        """The hit points only, in beam order (n_hits, 3)."""
+        return self.points_m[np.isfinite(self.ranges_m)]
+
+
+class LaserRangeFinder:
+    """A scanning laser range finder that sees the terrain.
+
+    Parameters
+    ----------
+    terrain : sequence of dartpy Skeleton
+        The terrain's static skeletons (for example ``[build_skeleton(t)]``).
+    noise_std_m : float
+        Standard deviation of Gaussian range noise, added before quantisation.
+    seed : int, optional
+        Seed of the noise; the same seed gives the same sequence of scans.
+    accuracy_m, max_range_m, field_of_view_rad, resolution_rad : float
+        The sensor; the defaults are ``body_spec``'s.
+
+    Examples
+    --------
+    >>> from robot.sim.terrain import Flat, Terrain, build_skeleton
+    >>> laser = LaserRangeFinder([build_skeleton(Terrain.from_segments([Flat(3.0)]))])
+    >>> laser.angles_rad.size
+    667
+    >>> scan = laser.scan(sensor_pose([0.0, 0.0, 0.957], math.pi / 2))  # looking down from 0.957 m
+    >>> round(float(scan.ranges_m[333]), 6)  # the centre beam, quantised to 10 mm
+    0.96
+    """
+
+    def __init__(
+        self,
+        terrain,
+        noise_std_m: float = 0.0,
+        seed: int | None = None,
+        accuracy_m: float = spec.LASER_ACCURACY_M,
+        max_range_m: float = spec.LASER_MAX_RANGE_M,
+        field_of_view_rad: float = math.radians(spec.LASER_FIELD_OF_VIEW_DEG),
+        resolution_rad: float = math.radians(spec.LASER_RESOLUTION_DEG),
+    ):
+        for key, value in (("noise_std_m", noise_std_m), ("accuracy_m", accuracy_m)):
+            if not math.isfinite(value) or value < 0:
+                raise ValueError(f"{key}: must be finite and >= 0, got {value!r}")
+        for key, value in (("max_range_m", max_range_m), ("resolution_rad", resolution_rad)):
+            if not math.isfinite(value) or value <= 0:
+                raise ValueError(f"{key}: must be finite and > 0, got {value!r}")
+        self.terrain = list(terrain)
+        self._detector, self._group = terrain_collision_group(self.terrain)
+        self.noise_std_m = noise_std_m
+        self.accuracy_m = accuracy_m
+        self.max_range_m = max_range_m
+        half = int(field_of_view_rad / 2 / resolution_rad + 1e-9)
+        self.angles_rad = np.arange(-half, half + 1) * resolution_rad
+        #: beam directions in the sensor frame (n_beams, 3)
+        self.directions = np.column_stack(
+            [np.cos(self.angles_rad), np.zeros_like(self.angles_rad), -np.sin(self.angles_rad)]
+        )
+        self._rng = np.random.default_rng(seed)
+        self._option = dart.collision.RaycastOption()  # closest hit only
+        self._result = dart.collision.RaycastResult()
+
+    def scan(self, pose) -> Scan:
+        """Cast every beam from the sensor at ``pose`` (4 x 4 world-from-sensor, or a dartpy Isometry3)."""
+        pose = np.asarray(pose.matrix() if hasattr(pose, "matrix") else pose, dtype=float)
+        origin = pose[:3, 3].copy()
+        directions = self.directions @ pose[:3, :3].T
+        ends = origin + self.max_range_m * directions
+        ranges = np.full(len(directions), np.nan)
+        result = self._result
+        for i, end in enumerate(ends):
+            result.clear()
+            if self._group.raycast(origin, end, self._option, result):
+                ranges[i] = result.mRayHits[0].mFraction * self.max_range_m
+        if self.noise_std_m > 0:
+            ranges += self._rng.normal(0.0, self.noise_std_m, ranges.shape)
+        if self.accuracy_m > 0:
+            ranges = np.round(ranges / self.accuracy_m) * self.accuracy_m
+        ranges[(ranges < 0) | (ranges > self.max_range_m)] = np.nan
+        return Scan(origin, directions, ranges)
+
+
+def terrain_ahead(
+    scan: Scan,
+    positions_x_m,
+    foot_length_m: float = FOOT_LENGTH_M,
+    slope_window_m: float = 2 * FOOT_LENGTH_M,
+    smoothing_hits: int = 5,
+    max_gap_m: float = 0.3,
+) -> tuple[np.ndarray, np.ndarray]:
+    """x5 (ground slope [rad]) and x6 (step height [m]) at each x position ahead, from one scan.
+
+    The rule, in three parts:
+
+    1. *Ground profile.* The hits, sorted by x, each with its height
+       replaced by the median over ``smoothing_hits`` neighbours. The 10 mm
+       range quantisation scatters single hits by up to +-5 mm in height; the
+       median removes most of that scatter but keeps the edge of a step,
+       because a step is a monotonic run of hits. Between two hits the ground
+       is taken at the lower of the two: a gap in the hits is most often the
+       shadow behind a down step, where the ground is out of sight below the
+       line of sight, and this puts the step at its edge.
+    2. *x6* at a position p is the spread (max - min) of the profile within
+       one foot length centred on p: the height change a foot placed there
+       meets (on a slope this includes the rise over the foot, 16 mm at
+       0.1 rad). *x5* is the arctangent of the least-squares gradient of the
+       hits within ``slope_window_m`` centred on p, positive uphill in +x.
+    3. *No data.* Where a window is not covered by hits (beyond the last hit,
+       or overlapping a gap wider than ``max_gap_m``), the value is NaN: the
+       Falling Risk core reads NaN as a sensor dropout, the worst case.
+
+    The slope is measured against the world's horizontal, because the scan is
+    in world coordinates (the simulator knows the sensor pose; a real robot
+    would take it from its inertial sensor). The robot is taken to walk along
+    +x, so the hits' y is ignored.
+
+    Examples
+    --------
+    >>> from robot.sim.terrain import Flat, Steps, Terrain, build_skeleton
+    >>> terrain = Terrain.from_segments([Flat(1.0), Steps((0.05,), (1.0,))])
+    >>> laser = LaserRangeFinder([build_skeleton(terrain)])
+    >>> scan = laser.scan(sensor_pose([0.0, 0.0, 0.95]))
+    >>> x5, x6 = terrain_ahead(scan, [0.5, 1.0, 1.5, 5.0])
+    >>> (x6.round(2) + 0.0).tolist()  # flat, the 50 mm step, its top, out of range
+    [0.0, 0.05, 0.0, nan]
+    """
+    if smoothing_hits < 1 or smoothing_hits % 2 == 0:
+        raise ValueError(f"smoothing_hits: must be a positive odd number, got {smoothing_hits!r}")
+    positions = np.atleast_1d(np.asarray(positions_x_m, dtype=float))
+    hits = scan.hits_m
+    x, z = hits[:, 0], hits[:, 2]
+    order = np.argsort(x, kind="stable")
+    x, z = x[order], z[order]
+    slope = np.full(positions.shape, np.nan)
+    step = np.full(positions.shape, np.nan)
+    if len(x) < max(3, smoothing_hits):
+        return slope, step
+    half = smoothing_hits // 2
+    padded = np.pad(z, half, mode="edge")
+    profile = np.median(np.lib.stride_tricks.sliding_window_view(padded, smoothing_hits), axis=1)
+    gap_starts = x[:-1][np.diff(x) > max_gap_m]
+    gap_ends = x[1:][np.diff(x) > max_gap_m]
+
+    def covered(low, high):
+        return x[0] <= low and high <= x[-1] and not np.any((gap_starts < high) & (gap_ends > low))
+
+    def at(q):  # the profile at q: the lower of the hits either side
+        j = min(int(np.searchsorted(x, q, side="right")) - 1, len(x) - 2)
+        return min(profile[j], profile[j + 1])
+
+    for i, p in enumerate(positions):
+        low, high = p - foot_length_m / 2, p + foot_length_m / 2
+        if covered(low, high):
+            heights = np.append(profile[(x >= low) & (x <= high)], [at(low), at(high)])
+            step[i] = heights.max() - heights.min()
+        low, high = p - slope_window_m / 2, p + slope_window_m / 2
+        if covered(low, high):
+            inside = (x >= low) & (x <= high)
+            if inside.sum() >= 3:
+                slope[i] = math.atan(np.polyfit(x[inside], z[inside], 1)[0])
+    return slope, step
