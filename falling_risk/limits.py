@@ -238,9 +238,7 @@ class GaitLimits:
         InvalidModelError
             If the gait is not in the table.
         """
-        if gait not in self.x_max:
-            raise InvalidModelError(f"gait: unknown gait {gait!r}; known gaits are {list(self.gaits)}")
-        return np.asarray(self.x_max[gait]) / 2
+        return self.x_max_of([gait])[0] / 2
 
     def as_array(self) -> np.ndarray:
         """x_max as an array of shape (n_gaits, n_measurements).

@@ -82,7 +82,7 @@ def test_x_max_needs_one_value_per_measured_node():
 
 
 def test_unknown_gait_is_named():
-    with pytest.raises(InvalidModelError, match="unknown gait 'crawl'"):
+    with pytest.raises(InvalidModelError, match=r"unknown gait\(s\) \['crawl'\]; known gaits are \['biped', 'quadruped'\]"):
         GaitLimits.paper().sigma("crawl")
 
 
