@@ -1,4 +1,4 @@
-"""The robot's subcommands of ``falling-risk``: ``episode``, ``course`` and ``fig5``.
+"""The robot's subcommands of ``falling-risk``: ``episode``, ``course``, ``render`` and ``fig5``.
 
 Registered in ``pyproject.toml`` under ``falling_risk.commands``; see
 :mod:`falling_risk.cli` for what every command keeps to.
@@ -12,10 +12,13 @@ import logging
 from pathlib import Path
 
 from falling_risk import load_model
-from falling_risk.cli import Command, non_negative_float, positive_float
+from falling_risk.cli import Command, UsageError, non_negative_float, positive_float
 from robot.episode.closed_loop import COURSE_MODEL, STRATEGIES, run_course
 from robot.episode.plots import plot_episode, plot_fig10
-from robot.episode.runner import EpisodeConfig, run_episode
+from robot.episode.render import Camera, ffmpeg_found, load_run, save_poses, write_animation, write_page, write_stills
+from robot.episode.render.poses import POSES_FILE
+from robot.episode.render.run import SUMMARY_FILE
+from robot.episode.runner import Episode, EpisodeConfig, run_episode
 from robot.gait.switcher import MAX_SPEED_MPS
 from robot.locomotion.analysis import plot_speed_regions, speed_regions
 from robot.locomotion.parameters import LocomotionParameters
@@ -36,19 +39,28 @@ def _add_episode_arguments(parser: argparse.ArgumentParser) -> None:
                              + ", ".join(f"{top:g} for the {gait}" for gait, top in MAX_SPEED_MPS.items()))
     parser.add_argument("--seed", type=int, default=0, help="seed of the sensor noise and of rough ground")
     parser.add_argument("--duration", type=positive_float, default=60.0, help="longest simulated time [s]")
-    parser.add_argument("--out", default="out/episode", help="folder for episode.parquet and episode.png")
+    parser.add_argument("--out", default="out/episode",
+                        help="folder for episode.parquet, episode.png, poses.npz and summary.json")
 
 
 def _run_episode(args: argparse.Namespace) -> None:
     config = EpisodeConfig(course=args.course, gait=args.gait, speed_mps=args.speed, seed=args.seed,
-                           duration_s=args.duration)
+                           duration_s=args.duration, record_poses=True)
     episode = run_episode(config, progress=args.verbosity >= 0)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    episode.log.to_parquet(out / "episode.parquet", index=False)
+    out = _write_run(episode, args.out, "episode.parquet")
     plot_episode(episode, out / "episode.png")
     print(json.dumps(episode.summary))
-    _LOG.info("wrote %s and %s", out / "episode.parquet", out / "episode.png")
+    _LOG.info("wrote %s, %s and %s", out / "episode.parquet", out / "episode.png", out / POSES_FILE)
+
+
+def _write_run(episode: Episode, folder: str, log_name: str) -> Path:
+    """The log, the poses and the summary into ``folder`` (made if need be), which ``falling-risk render`` reads."""
+    out = Path(folder)
+    out.mkdir(parents=True, exist_ok=True)
+    episode.log.to_parquet(out / log_name, index=False)
+    save_poses(episode.poses, out / POSES_FILE)
+    (out / SUMMARY_FILE).write_text(json.dumps(episode.summary) + "\n", encoding="utf-8")
+    return out
 
 
 EPISODE = Command(
@@ -76,24 +88,23 @@ def _add_course_arguments(parser: argparse.ArgumentParser) -> None:
                         help="gait selection and speed adjustment (both), one of them, or neither (fixed)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the sensor noise and of rough ground")
     parser.add_argument("--duration", type=positive_float, default=400.0, help="longest simulated time [s]")
-    parser.add_argument("--out", default="out/paper_course", help="folder for log.parquet, decisions.parquet, "
-                                                                  "fig10.png")
+    parser.add_argument("--out", default="out/paper_course",
+                        help="folder for log.parquet, decisions.parquet, fig10.png, poses.npz and summary.json")
 
 
 def _run_course(args: argparse.Namespace) -> None:
     model, params = load_model(args.model or COURSE_MODEL), _parameters(args)
     episode = run_course(args.course, model, args.strategy, params, seed=args.seed, duration_s=args.duration,
-                         progress=args.verbosity >= 0)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    episode.log.to_parquet(out / "log.parquet", index=False)
+                         progress=args.verbosity >= 0, record_poses=True)
+    out = _write_run(episode, args.out, "log.parquet")
     episode.decisions.to_parquet(out / "decisions.parquet", index=False)
     plot_fig10(episode, model, out / "fig10.png")
     summary = episode.summary
     print(json.dumps(summary))
     print(f"travel time {summary['time_s']:.1f} s, outcome {summary['outcome']}, "
           f"falls {int(summary['outcome'] == 'fall')}, transitions {summary['transitions']}")
-    _LOG.info("wrote %s, %s and %s", out / "log.parquet", out / "decisions.parquet", out / "fig10.png")
+    _LOG.info("wrote %s, %s, %s and %s", out / "log.parquet", out / "decisions.parquet", out / "fig10.png",
+              out / POSES_FILE)
 
 
 COURSE = Command(
@@ -102,6 +113,85 @@ COURSE = Command(
     description="At every decision point the robot reads Falling Risk for every gait over the horizon, picks the "
                 "gait (strategy I) and adjusts the speed (strategy II). Writes the log and the decisions, a figure "
                 "in the style of the paper's Fig. 10, and prints the travel time and the falls.")
+
+
+_RENDER_FORMATS = ("gif", "mp4", "html")
+
+
+def _formats(text: str) -> tuple[str, ...]:
+    formats = tuple(f.strip() for f in text.split(",") if f.strip())
+    unknown = [f for f in formats if f not in _RENDER_FORMATS]
+    if unknown or not formats:
+        raise argparse.ArgumentTypeError(f"expected some of {', '.join(_RENDER_FORMATS)}, comma-separated, got {text}")
+    return formats
+
+
+def _times(text: str) -> list[float]:
+    return [non_negative_float(t) for t in text.split(",")]
+
+
+def _size(text: str) -> tuple[int, int]:
+    width, _, height = text.partition("x")
+    size = (int(width), int(height))
+    if not all(64 <= n <= 4096 for n in size):
+        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT in pixels, each 64 to 4096, got {text}")
+    return size
+
+
+def _add_render_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("run_dir", metavar="RUN_DIR",
+                        help="a folder written by `falling-risk episode` or `falling-risk course` (with poses.npz)")
+    parser.add_argument("--out", default=None, help="folder for the files written (default: RUN_DIR)")
+    parser.add_argument("--name", default="render", help="the files' name: NAME.gif, NAME.mp4, NAME.html, NAME_T.png")
+    parser.add_argument("--formats", type=_formats, default="gif,html",
+                        help="what to write, comma-separated: gif, mp4 (needs ffmpeg on PATH), html")
+    parser.add_argument("--fps", type=positive_float, default=10.0,
+                        help="animation frames per simulated second, played in real time; at most 50, one per "
+                             "control period")
+    parser.add_argument("--page-fps", type=positive_float, default=50.0,
+                        help="the page's frames per simulated second (every pose: 60 kB per simulated second)")
+    parser.add_argument("--start", type=non_negative_float, default=0.0, help="the window's start [s] (default: 0, the run's start)")
+    parser.add_argument("--end", type=positive_float, default=None, help="the window's end [s] (default: the run's end)")
+    parser.add_argument("--frames", type=_times, default=None,
+                        help="comma-separated times [s]: write a PNG still at each, OUT/NAME_<time>s.png, instead "
+                             "of the animation and the page (default: none)")
+    parser.add_argument("--size", type=_size, default="640x400", help="the image's WIDTHxHEIGHT [px]")
+    parser.add_argument("--azimuth", type=float, default=-60.0,
+                        help="the camera's direction from the robot [deg] about the vertical, from its walking "
+                             "direction (-90: from its right side)")
+    parser.add_argument("--elevation", type=float, default=20.0, help="the camera's height above the horizon [deg]")
+    parser.add_argument("--distance", type=positive_float, default=2.6, help="the camera's distance [m]")
+
+
+def _run_render(args: argparse.Namespace) -> None:
+    run = load_run(args.run_dir)
+    out = Path(args.out or args.run_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    camera = Camera(args.azimuth, args.elevation, args.distance, *args.size)
+    if args.frames:
+        for path in write_stills(run, args.frames, out, args.name, camera):
+            print(path)
+        return
+    if "mp4" in args.formats and not ffmpeg_found():
+        raise UsageError("--formats mp4: ffmpeg is not on PATH (matplotlib writes MP4 through it); write a gif")
+    frames = run.frames(args.fps, args.start, args.end)
+    for suffix in (f for f in args.formats if f != "html"):
+        write_animation(run, out / f"{args.name}.{suffix}", frames, args.fps, camera, progress=args.verbosity >= 0)
+        print(out / f"{args.name}.{suffix}")
+    if "html" in args.formats:
+        size = write_page(run, out / f"{args.name}.html", run.frames(args.page_fps, args.start, args.end), camera)
+        print(out / f"{args.name}.html")
+        _LOG.info("the page is %.1f MB", size / 1e6)
+
+
+RENDER = Command(
+    "render", "Watch a run: the robot's bodies over the terrain as an animation (GIF, MP4) and an HTML page.",
+    _add_render_arguments, _run_render,
+    description="Reads a folder written by `falling-risk episode` or `falling-risk course` (the poses, the log and, "
+                "for a course, the decisions) and draws the robot's boxes over the terrain, the camera following "
+                "it, with the time, gait, mode, speed command and S(a) per gait overlaid. The page is one file that "
+                "a browser plays offline: drag to orbit, the wheel to zoom, a slider for the time. --frames writes "
+                "stills instead.")
 
 
 def _add_fig5_arguments(parser: argparse.ArgumentParser) -> None:

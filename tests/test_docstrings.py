@@ -55,6 +55,11 @@ MODULES = (
     "falling_risk.bundled",
     "robot.episode.runner",
     "robot.episode.policy",
+    "robot.episode.closed_loop",
+    "robot.episode.render.poses",
+    "robot.episode.render.run",
+    "robot.episode.render.animation",
+    "robot.episode.render.page",
 )
 
 _PROJECT = ("falling_risk", "robot", "learning")

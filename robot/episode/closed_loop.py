@@ -63,7 +63,7 @@ def locomotion_policy(model: FallingRiskModel, strategy: str = "both", params: L
 
 def run_course(course: str = "paper_experiment", model: FallingRiskModel | None = None, strategy: str = "both",
                params: LocomotionParameters | None = None, seed: int = 0, duration_s: float = 400.0,
-               progress: bool = False) -> Episode:
+               progress: bool = False, record_poses: bool = False) -> Episode:
     """One closed-loop run of ``course``.
 
     Parameters
@@ -82,6 +82,8 @@ def run_course(course: str = "paper_experiment", model: FallingRiskModel | None 
         The longest simulated time [s].
     progress : bool
         A bar over simulated time, on a terminal.
+    record_poses : bool
+        Keep every body's pose at every control period, to render the run (``Episode.poses``).
 
     Returns
     -------
@@ -91,5 +93,5 @@ def run_course(course: str = "paper_experiment", model: FallingRiskModel | None 
     params = params or LocomotionParameters()
     policy = locomotion_policy(model, strategy, params)
     config = EpisodeConfig(course=course, gait="biped", speed_mps=params.initial_speed_mps["biped"], seed=seed,
-                           duration_s=duration_s, transition_s=params.transition_time_s)
+                           duration_s=duration_s, transition_s=params.transition_time_s, record_poses=record_poses)
     return run_episode(config, policy, progress=progress)

@@ -7,7 +7,8 @@ runs three steps: *observe* (:mod:`robot.episode.observe`: the sensors, x1..x6,
 what the policy sees; the laser every 100 ms), the *end check* (a fall or a
 divergence read off the physics, :mod:`robot.episode.falls`, or the goal), and
 *log* (one row: readings, the robot's state and the privileged ground truth of
-:mod:`robot.episode.ground_truth`). At every decision point of the gait in use
+:mod:`robot.episode.ground_truth`; with ``record_poses``, every body's world pose too, for
+:mod:`robot.episode.render`). At every decision point of the gait in use
 (double support, or all four limbs down) the *decide* step
 (:mod:`robot.episode.decide`) lets a policy (:mod:`robot.episode.policy`) set
 the gait and the speed; a change of gait stops the walker, runs a transition
@@ -36,6 +37,7 @@ from robot.episode.ground_truth import step_height_ahead_m, support_margin_m
 from robot.episode.measurements import MEASUREMENTS, SensorNoise
 from robot.episode.observe import Observation, Senses
 from robot.episode.policy import SpeedSchedule
+from robot.episode.render.poses import PoseRecorder, Poses
 from robot.gait.switcher import MAX_SPEED_MPS, GaitSwitcher, check_gait
 from robot.sim.body import BodyErrors, apply_body_errors
 from robot.sim.body_spec import SERVO_GAIN_1_S
@@ -83,6 +85,10 @@ class EpisodeConfig:
         (:class:`robot.sim.body.BodyErrors`).
     transition_s : float
         How long a change of gait takes [s] (Table I's T_trans).
+    record_poses : bool
+        Keep every body's world pose at every control period in ``Episode.poses``
+        (:mod:`robot.episode.render.poses`: about 24 kB per simulated second in ``poses.npz``, 2-3 times
+        the log); off for campaigns, which keep their logs only. It changes nothing in the simulation.
 
     Raises
     ------
@@ -104,6 +110,7 @@ class EpisodeConfig:
     pushes: tuple[Push, ...] = ()
     body_errors: BodyErrors = field(default_factory=BodyErrors)
     transition_s: float = 12.0
+    record_poses: bool = False
 
     def __post_init__(self):
         check_gait(self.gait, InvalidEpisodeError)
@@ -144,12 +151,16 @@ class Episode:
         One row per decision point (time, gait, next gait, speed command, and what the policy decided on).
     transitions : list
         (start [s], end [s], to gait) of each change of gait.
+    poses : Poses, optional
+        Every body's world pose at every log row, the bodies' boxes and the terrain, with
+        ``EpisodeConfig(record_poses=True)`` (:mod:`robot.episode.render`); None without.
     """
 
     log: pd.DataFrame
     summary: dict
     decisions: pd.DataFrame = field(default_factory=pd.DataFrame)
     transitions: list = field(default_factory=list)
+    poses: Poses | None = None
 
 
 def reseeded(course: Course, seed: int) -> Course:
@@ -249,6 +260,7 @@ class _Run:
         self.detector = FallDetector()
         self.decider = Decider(policy, self.senses.view)
         self.rows: list[dict] = []
+        self.poses = PoseRecorder(self.robot.skeleton) if config.record_poses else None
         self.outcome = "timeout"
         self.event: Event | None = None  # of the last end check
         self.targets = self.rates = self.reference = None  # of the walker's last controller period
@@ -273,7 +285,7 @@ class _Run:
         return self.outcome != "timeout"
 
     def log(self, seen: Observation) -> None:
-        """One row of the log: the readings, the gait's state and plan, and the simulator's ground truth."""
+        """One row of the log: the readings, the gait's state and plan, and the simulator's ground truth; the poses."""
         robot, motion, reference = self.robot, self.motion, self.reference
         cog = robot.skeleton.getCOM()
         soles = {side: sole.getWorldTransform().translation() for side, sole in robot.soles.items()}
@@ -294,9 +306,11 @@ class _Run:
             "step_height_ahead_true_m": step_height_ahead_m(self.terrain, seen.next_step_x_m),
             "fall": self.event is not None and self.event.kind == "fall",
         })
+        if self.poses is not None:
+            self.poses.record(self.sim.time_s)
 
     def episode(self, started_s: float) -> Episode:
-        """The log, the summary, the decisions and the transitions of the episode as it ended.
+        """The log, the summary, the decisions, the transitions and the poses of the episode as it ended.
 
         ``started_s`` is the wall clock's :func:`time.perf_counter` when the loop started.
         """
@@ -310,4 +324,5 @@ class _Run:
             "transitions": len(self.motion.transitions), "event_reason": self.event.reason if self.event else "",
             "wall_s": round(time.perf_counter() - started_s, 2),
         }
-        return Episode(log, summary, pd.DataFrame(self.decider.rows), list(self.motion.transitions))
+        poses = self.poses.poses(self.terrain) if self.poses is not None else None
+        return Episode(log, summary, pd.DataFrame(self.decider.rows), list(self.motion.transitions), poses)
