@@ -1,0 +1,156 @@
+"""The paper's two experiments in DART: Fig. 6 (strategy II on two bumps) and the course, case A against case B.
+
+``fig6``: the biped on ``paper_simulation`` (two 10 mm x 500 mm bumps) with
+speed adjustment alone (strategy II, Table I), over seeds. The paper saw the
+speed rise on flat ground and fall on the bumps, with no fall. Per seed: the
+outcome and the mean commanded speed while the COG is over a bump and while
+it is on flat ground; a figure of S, R, v_n and v_b against time (the
+first seed's), as the paper's Fig. 6.
+
+``cases``: ``paper_experiment`` (cushions, then two 50 mm steps), the
+hand-set model, case A (strategy I alone: gait selection) against case B
+(strategies I and II), over seeds; each seed draws the cushions afresh.
+The paper saw case A hand over to the quadruped at the cushions and case B
+cross them slowly on two legs and change gait before the steps, back after
+(80.6 s against 110 s). Per run: the outcome, the time to the goal, the gait
+over the cushions and over the steps, where each change of gait began; a
+Fig. 10 per case (the first seed's). Both tables compare the two cases'
+times on the seeds both finish.
+
+Run ``python scripts/paper_experiment.py cases --out out/paper_experiment``
+(``--help`` for the options; 10 seeds per case take about 35 min on 2
+cores) or ``... fig6``; each prints markdown tables and, as its last line, JSON.
+"""
+
+import argparse
+import json
+import sys
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from falling_risk import load_model
+from falling_risk.cli import Command, positive_int, run_standalone
+from falling_risk.progress import progress
+from robot.episode.closed_loop import COURSE_MODEL, run_course
+from robot.episode.plots import plot_fig10
+from robot.sim.course import load_course
+from robot.sim.terrain import Bumps, RoughGround, Steps
+
+CASES = {"A": "selection", "B": "both"}  #: the paper's case -> run_course's strategy
+
+
+def segment_spans_m(course, kind) -> list[tuple[float, float]]:
+    """(start, end) [m] along x of each segment of type ``kind``; for bumps, of each bump's footprint."""
+    spans, start = [], 0.0
+    for segment in course.segments:
+        if isinstance(segment, kind):
+            if isinstance(segment, Bumps):
+                half = segment.diameter_m / 2
+                spans += [(start + p - half, start + p + half) for p in segment.positions_m]
+            else:
+                spans.append((start, start + segment.length_m))
+        start += segment.length_m
+    return spans
+
+
+def within(x_m: pd.Series, spans) -> pd.Series:
+    """Whether each x lies in one of the spans."""
+    return np.logical_or.reduce([(x_m >= a) & (x_m <= b) for a, b in spans])
+
+
+def gaits_over(log: pd.DataFrame, spans) -> str:
+    """The gait(s) the robot used with its COG over the spans: one name, ``"a+b"``, or ``"-"`` (never there)."""
+    used = sorted(set(log.loc[within(log["cog_x_m"], spans), "gait"]))
+    return "+".join(used) or "-"
+
+
+def course_run(job) -> dict:
+    """One closed-loop run of the course; its summary and what the robot did where."""
+    course_name, case, seed, out = job
+    episode = run_course(course_name, strategy=CASES[case], seed=seed)
+    course, log = load_course(course_name), episode.log
+    starts = [float(log.loc[log["time_s"] <= start_s, "cog_x_m"].iloc[-1]) for start_s, _, _ in episode.transitions]
+    if seed == out["first_seed"]:
+        plot_fig10(episode, load_model(COURSE_MODEL), Path(out["dir"]) / f"fig10_case_{case}.png")
+    s = episode.summary
+    return {"case": case, "seed": seed, "outcome": s["outcome"], "time_s": s["time_s"],
+            "gait_on_cushions": gaits_over(log, segment_spans_m(course, RoughGround)),
+            "gait_on_steps": gaits_over(log, segment_spans_m(course, Steps)),
+            "transitions": " ".join(f"{to}@{x:.2f}m" for (_, _, to), x in zip(episode.transitions, starts)),
+            "event_reason": s["event_reason"]}
+
+
+def fig6_run(job) -> dict:
+    """One run of strategy II alone on the bumps; its summary and the mean speed command on and off them."""
+    seed, out = job
+    episode = run_course("paper_simulation", strategy="speed", seed=seed)
+    log = episode.log
+    on_bump = within(log["cog_x_m"], segment_spans_m(load_course("paper_simulation"), Bumps))
+    if seed == out["first_seed"]:
+        plot_fig10(episode, load_model(COURSE_MODEL), Path(out["dir"]) / "fig6_paper_simulation.png")
+    s = episode.summary
+    return {"seed": seed, "outcome": s["outcome"], "time_s": s["time_s"],
+            "speed_on_flat_mps": round(float(log.loc[~on_bump, "speed_cmd_mps"].mean()), 4),
+            "speed_on_bumps_mps": round(float(log.loc[on_bump, "speed_cmd_mps"].mean()), 4),
+            "event_reason": s["event_reason"]}
+
+
+def markdown(rows: list[dict]) -> str:
+    """The rows as a markdown table, one column per key."""
+    keys = list(rows[0])
+    lines = ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
+    return "\n".join([*lines, *("| " + " | ".join(str(row[k]) for k in keys) + " |" for row in rows)])
+
+
+def cases_summary(runs: list[dict]) -> list[dict]:
+    """Per case: falls, goals, the paper's case-B pattern, and the mean time on the seeds both cases finish."""
+    finished = {case: {r["seed"]: r["time_s"] for r in runs if r["case"] == case and r["outcome"] == "goal"}
+                for case in CASES}
+    both = sorted(set(finished["A"]) & set(finished["B"]))
+    summary = []
+    for case in CASES:
+        mine = [r for r in runs if r["case"] == case]
+        summary.append({
+            "case": case, "runs": len(mine), "falls": sum(r["outcome"] == "fall" for r in mine),
+            "goals": len(finished[case]),
+            "biped on cushions, quadruped on steps": sum(r["gait_on_cushions"] == "biped"
+                                                         and r["gait_on_steps"] == "quadruped" for r in mine),
+            f"mean time on the {len(both)} seeds both finish [s]":
+                round(float(np.mean([finished[case][s] for s in both])), 1) if both else "-"})
+    return summary
+
+
+def _add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("experiment", choices=("cases", "fig6"), help="which of the paper's experiments")
+    parser.add_argument("--seeds", type=positive_int, default=10, help="seeds per case (cases) or in all (fig6)")
+    parser.add_argument("--first-seed", type=int, default=0, help="the seeds run from this one up")
+    parser.add_argument("--out", default="out/paper_experiment", help="folder for the tables and figures")
+    parser.add_argument("--workers", type=positive_int, default=2, help="worker processes")
+
+
+def _run(args: argparse.Namespace) -> None:
+    out = {"dir": str(Path(args.out)), "first_seed": args.first_seed}
+    Path(args.out).mkdir(parents=True, exist_ok=True)
+    seeds = range(args.first_seed, args.first_seed + args.seeds)
+    if args.experiment == "cases":
+        run, jobs = course_run, [("paper_experiment", case, seed, out) for case in CASES for seed in seeds]
+    else:
+        run, jobs = fig6_run, [(seed, out) for seed in seeds]
+    with ProcessPoolExecutor(args.workers) as pool:
+        runs = list(progress(pool.map(run, jobs), total=len(jobs), unit="run", enabled=args.verbosity >= 0))
+    tables = [markdown(runs)]
+    if args.experiment == "cases":
+        tables.append(markdown(cases_summary(runs)))
+    text = "\n\n".join(tables)
+    (Path(args.out) / f"{args.experiment}.md").write_text(text + "\n")
+    print(text)
+    print(json.dumps({"runs": runs}))
+
+
+COMMAND = Command("paper_experiment", __doc__.splitlines()[0], _add_arguments, _run)
+
+if __name__ == "__main__":
+    sys.exit(run_standalone(COMMAND, "scripts/paper_experiment.py"))
