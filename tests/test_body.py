@@ -24,7 +24,9 @@ def test_joint_counts_are_6_per_leg_5_per_arm_2_lumbar(robot):
     assert {f"{s}_{j}" for s in SIDES for j in ARM_JOINTS} <= names
     assert set(LUMBAR_JOINTS) <= names
     assert len(names) == 2 * 6 + 2 * 5 + 2
-    assert robot.skeleton.getNumDofs() == len(names) + 6  # plus the free-floating pelvis
+    pads = sum(len(p) for p in robot.pads.values())
+    assert pads == 16  # four under each sole and each hand
+    assert robot.skeleton.getNumDofs() == len(names) + 6 + pads  # plus the free-floating pelvis
 
 
 def test_every_joint_is_a_limited_servo(robot):
@@ -37,11 +39,28 @@ def test_every_joint_is_a_limited_servo(robot):
         assert 0 < dof.getVelocityUpperLimit() <= 6.0
 
 
-def test_force_sensed_limb_ends_sit_on_weld_joints(robot):
-    for body in robot.limb_ends().values():
+def _box_extent_m(body, frame) -> np.ndarray:
+    """(min, max) corners of ``body``'s box in ``frame``'s coordinates."""
+    node = body.getShapeNode(0)
+    half = node.getShape().getSize() / 2
+    corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half
+    transform = frame.getWorldTransform().inverse().multiply(node.getWorldTransform())
+    points = np.array([transform.multiply(c) for c in corners])
+    return np.array([points.min(axis=0), points.max(axis=0)])
+
+
+def test_force_sensed_limb_ends_sit_on_weld_joints_with_their_pads_inside_the_outer_box(robot):
+    robot.skeleton.setPositions(np.zeros(robot.skeleton.getNumDofs()))
+    for name, body in robot.limb_ends().items():
         assert body.getParentJoint().getType() == "WeldJoint"
-    sole = robot.soles["left"]
-    assert sole.getShapeNode(0).getShape().getSize().tolist() == list(body_spec.SOLE.size_m)
+        outer = body_spec.SOLE if name.endswith("sole") else body_spec.HAND
+        parts = np.array([_box_extent_m(b, body) for b in (body, *robot.pads[name])])
+        extent = np.array([parts[:, 0].min(axis=0), parts[:, 1].max(axis=0)])
+        np.testing.assert_allclose(extent[1] - extent[0], outer.size_m, atol=1e-12)
+        bottom = -body_spec.ANKLE_HEIGHT_M if name.endswith("sole") else -body_spec.HAND.size_m[2]
+        assert extent[0][2] == pytest.approx(bottom)
+        for pad in robot.pads[name]:
+            assert pad.getParentJoint().getType() == "PrismaticJoint"
 
 
 def test_bodies_on_the_same_joint_cluster_never_collide_but_the_legs_do(robot):

@@ -59,13 +59,15 @@ def test_poses_change_nothing_in_the_episode(episode):
 
 def test_every_body_has_a_pose_at_every_log_row_and_its_box(episode):
     poses = episode.poses
-    assert len(poses.bodies) == 30 and poses.position_m.shape == (len(episode.log), 30, 3)
+    bodies = 30 + 16  # the links, and four rubber pads under each sole and each hand (robot.sim.body)
+    assert len(poses.bodies) == bodies and poses.position_m.shape == (len(episode.log), bodies, 3)
     np.testing.assert_array_equal(poses.time_s, episode.log["time_s"])
     np.testing.assert_allclose(np.linalg.norm(poses.quaternion_xyzw, axis=-1), 1.0, atol=1e-6)
     np.testing.assert_allclose(poses.box_size_m[poses.bodies.index("torso")], body_spec.TORSO.size_m)
     corners = poses.box_corners_m(0)
-    soles = [poses.bodies.index(f"{side}_sole") for side in ("left", "right")]
-    assert np.abs(corners[soles, :, 2].min(axis=1) - 0.001).max() < 2e-3  # soles flat on the ground at the start
+    pads = [i for i, name in enumerate(poses.bodies) if "_sole_pad_" in name]
+    assert len(pads) == 8
+    assert np.abs(corners[pads, :, 2].min(axis=1) - 0.001).max() < 2e-3  # soles flat on the ground at the start
     pelvis = corners[poses.bodies.index("pelvis")].mean(axis=0)
     assert 0.4 < pelvis[2] < 0.6
 

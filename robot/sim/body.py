@@ -7,6 +7,14 @@ weld joint; per arm shoulder pitch, roll and yaw (one point), elbow, wrist,
 then a hand on a weld joint. The weld joints are the force sensors: the
 wrench they transmit is read with ``getWrenchToChildBodyNode``.
 
+Under each sole and each hand, inside its outer box, four rubber pads at
+its corners stand on prismatic joints along the limb end's normal with a
+spring and a damper (:func:`robot.sim.body_spec.pad_stiffness_n_per_m`):
+together they give the limb end normal and tilt compliance, and the weld
+above the limb end measures the load through them. The pads are the bodies
+that touch the ground; :meth:`Robot.limb_end_of` names the limb end a pad
+belongs to.
+
 Every joint is a velocity servo with torque and speed limits. Self-collision
 is on, but pairs of bodies at most three joints apart never collide: the
 small links of the hip, shoulder and ankle (40 mm boxes where their joint
@@ -110,6 +118,7 @@ class Robot:
     head: "dart.dynamics.BodyNode"
     soles: dict[str, "dart.dynamics.BodyNode"]  #: side -> sole (child of a weld joint)
     hands: dict[str, "dart.dynamics.BodyNode"]  #: side -> hand (child of a weld joint)
+    pads: dict[str, tuple["dart.dynamics.BodyNode", ...]]  #: limb end name -> its four pads
 
     @property
     def joint_names(self) -> tuple[str, ...]:
@@ -120,6 +129,31 @@ class Robot:
         """The four force-sensed bodies: the only ones allowed to touch the ground."""
         return {**{f"{s}_sole": b for s, b in self.soles.items()}, **{f"{s}_hand": b for s, b in self.hands.items()}}
 
+    def limb_end_of(self, body_name: str) -> str:
+        """The limb end a body belongs to: a pad's limb end, any other body itself.
+
+        Parameters
+        ----------
+        body_name : str
+            A body of the robot.
+
+        Returns
+        -------
+        str
+            The name of the limb end whose pad ``body_name`` is, or ``body_name``.
+        """
+        return self._pad_owner.get(body_name, body_name)
+
+    def __post_init__(self):
+        self._pad_owner = {pad.getName(): end for end, pads in self.pads.items() for pad in pads}
+        ordered = [(end, pad) for end, pads in self.pads.items() for pad in pads]
+        #: the pads' DOFs, and each pad's stiffness [N/m] and damping [N s/m] in that order: the rubber's,
+        #: which ``robot.sim.world.Simulation`` applies (DART's own joint springs cannot carry a contact
+        #: load: docs/simulation.md)
+        self.pad_dofs = np.array([pad.getParentJoint().getIndexInSkeleton(0) for _, pad in ordered])
+        self.pad_stiffness_n_per_m = np.array([_pad_stiffness(end) for end, _ in ordered])
+        self.pad_damping_n_s_per_m = np.array([_pad_damping(end) for end, _ in ordered])
+
 
 def build_robot(name: str = "gorilla") -> Robot:
     """A new robot skeleton standing nowhere in particular (set its pose before use).
@@ -127,8 +161,8 @@ def build_robot(name: str = "gorilla") -> Robot:
     Examples
     --------
     >>> robot = build_robot()
-    >>> robot.skeleton.getNumDofs(), round(robot.skeleton.getMass(), 1)
-    (30, 24.3)
+    >>> robot.skeleton.getNumDofs(), round(robot.skeleton.getMass(), 1)  # 30 servoed DOFs and 16 pads
+    (46, 24.3)
     """
     skeleton = dart.dynamics.Skeleton(name)
     dof: dict[str, int] = {}
@@ -183,8 +217,9 @@ def build_robot(name: str = "gorilla") -> Robot:
                         (0, 0, -spec.SHANK_LENGTH_M / 2), f"{side}_shank")
         body = revolute(body, f"{side}_ankle_pitch", (0, 0, -spec.SHANK_LENGTH_M), _half(spec.ANKLE_LINK), (0, 0, 0))
         body = revolute(body, f"{side}_ankle_roll", (0, 0, 0), _half(spec.ANKLE_LINK), (0, 0, 0))
-        sole_z = -spec.ANKLE_HEIGHT_M + spec.SOLE.size_m[2] / 2
-        soles[side] = weld(body, f"{side}_sole", (0, 0, 0), spec.SOLE, (0, 0, sole_z))
+        sole = _plate(spec.SOLE, spec.SOLE_PAD_SIZE_M)
+        sole_z = -spec.ANKLE_HEIGHT_M + spec.PAD_THICKNESS_M + sole.size_m[2] / 2
+        soles[side] = weld(body, f"{side}_sole", (0, 0, 0), sole, (0, 0, sole_z))
 
         shoulder = (0, sign * spec.SHOULDER_OFFSET_Y_M, spec.SHOULDER_HEIGHT_M)
         body = revolute(torso, f"{side}_shoulder_pitch", shoulder, spec.SHOULDER_LINK, (0, 0, 0))
@@ -194,14 +229,74 @@ def build_robot(name: str = "gorilla") -> Robot:
         body = revolute(body, f"{side}_elbow", (0, 0, -spec.UPPER_ARM_LENGTH_M), spec.FOREARM,
                         (0, 0, -spec.FOREARM_LENGTH_M / 2), f"{side}_forearm")
         wrist_link = spec.Box(spec.HAND.size_m, spec.HAND.mass_kg / 3)
-        hand = spec.Box(spec.HAND.size_m, spec.HAND.mass_kg - wrist_link.mass_kg)
+        hand = _plate(spec.Box(spec.HAND.size_m, spec.HAND.mass_kg - wrist_link.mass_kg), spec.HAND_PAD_SIZE_M)
         body = revolute(body, f"{side}_wrist", (0, 0, -spec.FOREARM_LENGTH_M), spec.Box((0.03, 0.03, 0.03),
                         wrist_link.mass_kg), (0, 0, 0))
-        hands[side] = weld(body, f"{side}_hand", (0, 0, 0), hand, (0, 0, -spec.HAND.size_m[2] / 2))
+        hands[side] = weld(body, f"{side}_hand", (0, 0, 0), hand, (0, 0, -hand.size_m[2] / 2))
+
+    # pads last, so that the servoed joints keep their DOF indices
+    pads = {}
+    for side in SIDES:
+        pads[f"{side}_sole"] = _add_pads(soles[side], spec.SOLE, spec.SOLE_PAD_SIZE_M, -spec.ANKLE_HEIGHT_M)
+        pads[f"{side}_hand"] = _add_pads(hands[side], spec.HAND, spec.HAND_PAD_SIZE_M, -spec.HAND.size_m[2])
+    dof = {joint: skeleton.getJoint(joint).getIndexInSkeleton(0) for joint in dof}
 
     skeleton.enableSelfCollisionCheck()
     skeleton.disableAdjacentBodyCheck()
-    return Robot(skeleton, dof, pelvis, torso, head, soles, hands)
+    return Robot(skeleton, dof, pelvis, torso, head, soles, hands, pads)
+
+
+def _pad_stiffness(end_name: str) -> float:
+    size = spec.SOLE_PAD_SIZE_M if end_name.endswith("sole") else spec.HAND_PAD_SIZE_M
+    return spec.pad_stiffness_n_per_m(size)
+
+
+def _pad_damping(end_name: str) -> float:
+    """A sole's pad carries a quarter of the robot in single support; a hand's pad a quarter of a hand's share."""
+    carried_kg = spec.total_mass_kg() / (4 if end_name.endswith("sole") else 16)
+    return spec.pad_damping_n_s_per_m(_pad_stiffness(end_name), carried_kg)
+
+
+def _plate(outer: spec.Box, pad_size_m: tuple[float, float]) -> spec.Box:
+    """The rigid part of a limb end whose outer box is ``outer``: all but the pads' thickness and mass."""
+    x, y, z = outer.size_m
+    return spec.Box((x, y, z - spec.PAD_THICKNESS_M), outer.mass_kg - 4 * spec.pad_mass_kg(pad_size_m))
+
+
+def _add_pads(end, outer: spec.Box, pad_size_m: tuple[float, float], bottom_z_m: float) -> tuple:
+    """Four sprung rubber pads at the corners of ``end``'s bottom face, at ``bottom_z_m`` in its frame.
+
+    Parameters
+    ----------
+    end : dartpy BodyNode
+        The limb end (a sole or a hand).
+    outer : Box
+        The limb end's outer box, pads included.
+    pad_size_m : (float, float)
+        Each pad's (x, y) [m].
+    bottom_z_m : float
+        The bottom face of the unloaded pads in the limb end's frame [m].
+
+    Returns
+    -------
+    tuple of dartpy BodyNode
+        The four pads: front left, front right, back left, back right.
+    """
+    thickness = spec.PAD_THICKNESS_M
+    x, y = ((outer.size_m[i] - pad_size_m[i]) / 2 for i in (0, 1))
+    pads = []
+    for corner, (sx, sy) in zip(("front_left", "front_right", "back_left", "back_right"),
+                                ((1, 1), (1, -1), (-1, 1), (-1, -1))):
+        props = dart.dynamics.PrismaticJointProperties()
+        props.mName = f"{end.getName()}_pad_{corner}"
+        props.mAxis = np.array([0.0, 0.0, 1.0])  # a compression moves the pad up into its limb end
+        props.mT_ParentBodyToJoint = _isometry((sx * x, sy * y, bottom_z_m + thickness / 2))
+        body_props = dart.dynamics.BodyNodeProperties(dart.dynamics.BodyNodeAspectProperties(props.mName))
+        joint, pad = end.createPrismaticJointAndBodyNodePair(props, body_props)
+        _set_box(pad, spec.Box((*pad_size_m, thickness), spec.pad_mass_kg(pad_size_m)), (0, 0, 0))
+        joint.setActuatorType(dart.dynamics.ActuatorType.SERVO)  # its force limits are the rubber's: robot.sim.world
+        pads.append(pad)
+    return tuple(pads)
 
 
 def _limits(joint: str) -> tuple[float, float]:

@@ -15,6 +15,7 @@ their inertia follows from mass and size.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 
@@ -56,6 +57,16 @@ UPPER_ARM = Box((0.05, 0.05, UPPER_ARM_LENGTH_M), 1.0)
 FOREARM = Box((0.045, 0.045, FOREARM_LENGTH_M), 0.8)
 HAND = Box((0.08, 0.08, 0.04), 0.3)  # force-sensed: welded to the wrist link
 
+# --- compliant pads: four rubber pads under each sole and each hand, at its corners -------
+# The sole's and the hand's outer boxes (SOLE, HAND) stay as they are: the bottom PAD_THICKNESS_M
+# of each is four corner pads of rubber on sprung prismatic joints, the rest a rigid plate.
+PAD_THICKNESS_M = 0.008
+SOLE_PAD_SIZE_M = (0.04, 0.03)  # (x, y) of each of a sole's four pads
+HAND_PAD_SIZE_M = (0.03, 0.03)  # (x, y) of each of a hand's four pads
+RUBBER_SHORE_A = 50.0  # a soft shoe-sole rubber
+RUBBER_DENSITY_KG_M3 = 1200.0
+RUBBER_LOSS_FACTOR = 0.15  # the ratio of loss to storage modulus of a filled natural rubber at a few Hz
+
 # --- actuators ---------------------------------------------------------------------------
 #: Servo limits per joint group: torque [N m], speed [rad/s] (AC servos with harmonic drives).
 LEG_TORQUE_NM, LEG_SPEED_RAD_S = 40.0, 6.0
@@ -79,6 +90,92 @@ def total_mass_kg() -> float:
     leg = 2 * HIP_LINK.mass_kg + THIGH.mass_kg + SHANK.mass_kg + ANKLE_LINK.mass_kg + SOLE.mass_kg
     arm = 2 * SHOULDER_LINK.mass_kg + UPPER_ARM.mass_kg + FOREARM.mass_kg + HAND.mass_kg
     return trunk + 2 * leg + 2 * arm
+
+
+def rubber_youngs_modulus_pa(shore_a: float = RUBBER_SHORE_A) -> float:
+    """Young's modulus [Pa] of a rubber of Shore A hardness ``shore_a``, by Gent's relation (1958).
+
+    E = 0.0981 (56 + 7.62336 S) / (0.137505 (254 - 2.54 S)) MPa, for S
+    between about 20 and 80.
+
+    Parameters
+    ----------
+    shore_a : float
+        Shore A hardness.
+
+    Returns
+    -------
+    float
+        Young's modulus [Pa] (2.46 MPa at Shore A 50).
+    """
+    return 0.0981 * (56.0 + 7.62336 * shore_a) / (0.137505 * (254.0 - 2.54 * shore_a)) * 1e6
+
+
+def pad_stiffness_n_per_m(size_m: tuple[float, float], thickness_m: float = PAD_THICKNESS_M,
+                          shore_a: float = RUBBER_SHORE_A) -> float:
+    """Compression stiffness [N/m] of one rubber pad bonded between the limb end and its tread.
+
+    A bonded rubber block compresses with the modulus E_c = E (1 + 2 S^2)
+    (Gent and Lindley 1959, the material factor taken as 1), S its shape
+    factor: the loaded area over the free side area. k = E_c A / t.
+
+    Parameters
+    ----------
+    size_m : (float, float)
+        The pad's (x, y) [m].
+    thickness_m : float
+        The pad's thickness [m].
+    shore_a : float
+        The rubber's Shore A hardness.
+
+    Returns
+    -------
+    float
+        The pad's stiffness along its normal [N/m].
+    """
+    area = size_m[0] * size_m[1]
+    shape_factor = area / (2 * (size_m[0] + size_m[1]) * thickness_m)
+    return rubber_youngs_modulus_pa(shore_a) * (1 + 2 * shape_factor ** 2) * area / thickness_m
+
+
+def pad_damping_n_s_per_m(stiffness_n_per_m: float, carried_kg: float,
+                          loss_factor: float = RUBBER_LOSS_FACTOR) -> float:
+    """Viscous damping [N s/m] equivalent to a material's loss factor at a spring's loaded natural frequency.
+
+    c = eta k / omega, omega = sqrt(k / m) with m the mass the spring carries
+    (a rubber pad's, and a foam tile's in ``robot.sim.terrain``).
+
+    Parameters
+    ----------
+    stiffness_n_per_m : float
+        The spring's stiffness [N/m].
+    carried_kg : float
+        The mass it carries [kg] (a quarter of the robot's for a sole's pad in single support).
+    loss_factor : float
+        The material's loss factor (the rubber's by default).
+
+    Returns
+    -------
+    float
+        The damping coefficient [N s/m].
+    """
+    return loss_factor * stiffness_n_per_m / math.sqrt(stiffness_n_per_m / carried_kg)
+
+
+def pad_mass_kg(size_m: tuple[float, float], thickness_m: float = PAD_THICKNESS_M) -> float:
+    """Mass [kg] of one rubber pad of ``size_m`` (x, y) and ``thickness_m`` [m].
+
+    Parameters
+    ----------
+    size_m, thickness_m
+        As for :func:`pad_stiffness_n_per_m`.
+
+    Returns
+    -------
+    float
+        Its mass at ``RUBBER_DENSITY_KG_M3`` [kg].
+    """
+    return RUBBER_DENSITY_KG_M3 * size_m[0] * size_m[1] * thickness_m
 
 
 def standing_height_m() -> float:

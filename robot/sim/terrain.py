@@ -25,7 +25,14 @@ The solids:
 * rough ground is many low axis-aligned boxes, and bumps are flat vertical
   cylinders, standing on their segment's level. All solids are shape nodes of
   one static body, which is faster than one skeleton per solid (1.3-1.4x,
-  docs/dart_facts.md).
+  docs/dart_facts.md);
+* soft rough ground (``RoughGround(soft=True)``, the paper's cushions) is the
+  same boxes as sprung foam tiles: each box is a body of its own on a
+  prismatic joint along z below the static body, whose spring and damper
+  (:func:`tile_stiffness_n_per_m`, :func:`tile_damping_n_s_per_m`) the
+  simulation applies at every step (``robot.sim.world``). The ground truth
+  (:meth:`Terrain.height_at`) is their unloaded top; a tile pressed by a
+  limb is lower by its deflection, a few millimetres at most.
 
 The ground level never goes below z = 0 (a segment that would take it there
 is refused), so the columns stand on nothing and the world needs no other
@@ -42,12 +49,23 @@ import dartpy as dart
 import numpy as np
 
 from falling_risk.errors import InvalidInputError
+from robot.sim.body_spec import pad_damping_n_s_per_m
 
 GROUND_HALF_WIDTH_M = 5.0  #: the ground, steps and slopes span y in [-this, this]
 GROUND_DEPTH_M = 0.5  #: the ground columns reach down to z = -this
 GROUND_MARGIN_M = 5.0  #: flat ground at z = 0 before the first and after the last segment
 DEFAULT_FRICTION = 1.0  #: DART's own default, so terrain does not change results on flat ground
 _RAMP_EMBED_M = 0.02  #: how far a slope's box reaches below the column under its lower end
+#: The cushions' foam: a flexible polyurethane foam of 50 kg/m^3. Its modulus by Gibson and Ashby's
+#: open-cell scaling E = E_s (rho / rho_s)^2 with the solid polyurethane's E_s = 50 MPa and
+#: rho_s = 1200 kg/m^3: 87 kPa.
+CUSHION_DENSITY_KG_M3 = 50.0
+CUSHION_MODULUS_PA = 50e6 * (CUSHION_DENSITY_KG_M3 / 1200.0) ** 2
+CUSHION_LOSS_FACTOR = 0.3  #: a flexible foam's loss factor, about twice a rubber's
+#: The loaded area a tile's spring stands for [m^2]: a sole's (0.16 m x 0.10 m). Foam compresses under
+#: the limb that presses it, not over the whole tile; a tile smaller than this uses its own area.
+CUSHION_FOOTPRINT_M2 = 0.16 * 0.10
+CUSHION_CARRIED_KG = 24.3  #: the load a tile's damping is set for: the robot on one sole
 
 
 class InvalidTerrainError(InvalidInputError):
@@ -87,6 +105,7 @@ class _Solids:
 
     columns: list = field(default_factory=list)  # (x_min, x_max, top_z, friction)
     blocks: list = field(default_factory=list)  # (x_min, x_max, y_min, y_max, z_min, z_max, friction)
+    tiles: list = field(default_factory=list)  # sprung blocks, the same layout
     cylinders: list = field(default_factory=list)  # (x, y, radius, z_min, z_max, friction)
     ramps: list = field(default_factory=list)  # (x_start, x_end, z_start, z_end, friction)
 
@@ -152,6 +171,7 @@ class RoughGround(_LevelGround):
     width_m: float = 1.0
     seed: int = 0
     friction: float = DEFAULT_FRICTION
+    soft: bool = False  #: sprung foam tiles (cushions) rather than rigid boxes (stones)
 
     def __post_init__(self):
         _set(self, "length_m", _number("length_m", self.length_m, 0.0, open_low=True))
@@ -162,6 +182,8 @@ class RoughGround(_LevelGround):
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise InvalidTerrainError(f"seed: expected a non-negative integer, got {self.seed!r}")
         _set(self, "friction", _number("friction", self.friction, 0.0))
+        if not isinstance(self.soft, bool):
+            raise InvalidTerrainError(f"soft: expected true or false, got {self.soft!r}")
         if self.size_range_m[1] > min(self.length_m, self.width_m):
             raise InvalidTerrainError(
                 f"size_range_m: boxes up to {self.size_range_m[1]} m do not fit the "
@@ -179,8 +201,9 @@ class RoughGround(_LevelGround):
         return np.column_stack([x - size[:, 0] / 2, x + size[:, 0] / 2, y - size[:, 1] / 2, y + size[:, 1] / 2, height])
 
     def _lay_on_top(self, x0_m: float, level_m: float, solids: _Solids) -> None:
+        laid = solids.tiles if self.soft else solids.blocks
         for x_min, x_max, y_min, y_max, height in self.boxes_m():
-            solids.blocks.append((x0_m + x_min, x0_m + x_max, y_min, y_max, level_m, level_m + height, self.friction))
+            laid.append((x0_m + x_min, x0_m + x_max, y_min, y_max, level_m, level_m + height, self.friction))
 
 
 @dataclass(frozen=True)
@@ -340,6 +363,7 @@ class Terrain:
     frame, metres): ``blocks`` (x_min, x_max, y_min, y_max, z_min, z_max,
     friction), ``cylinders`` (x, y, radius, z_min, z_max, friction) and
     ``ramps`` (x_start, x_end, z_start, z_end, friction; y spans the ground).
+    ``soft`` marks the blocks that are sprung tiles (unloaded, as laid).
 
     Examples
     --------
@@ -357,6 +381,11 @@ class Terrain:
     blocks: np.ndarray
     cylinders: np.ndarray
     ramps: np.ndarray
+    soft: np.ndarray | None = None  #: (blocks,) bool; None: no soft blocks
+
+    def __post_init__(self):
+        if self.soft is None:
+            object.__setattr__(self, "soft", np.zeros(len(self.blocks), dtype=bool))
 
     @classmethod
     def from_segments(cls, segments, start_x_m: float = 0.0) -> Terrain:
@@ -381,9 +410,10 @@ class Terrain:
         return cls(
             segments=segments,
             start_x_m=float(start_x_m),
-            blocks=np.array(columns + solids.blocks, dtype=float).reshape(-1, 7),
+            blocks=np.array(columns + solids.blocks + solids.tiles, dtype=float).reshape(-1, 7),
             cylinders=np.array(solids.cylinders, dtype=float).reshape(-1, 6),
             ramps=np.array(solids.ramps, dtype=float).reshape(-1, 5),
+            soft=np.array([False] * (len(columns) + len(solids.blocks)) + [True] * len(solids.tiles)),
         )
 
     @property
@@ -434,11 +464,52 @@ class Terrain:
         return tuple(np.where(off, np.nan, v) for v in (height, np.arctan(gradients[top]), frictions[top]))
 
 
+def tile_stiffness_n_per_m(size_x_m: float, size_y_m: float, height_m: float) -> float:
+    """Stiffness [N/m] of a cushion tile of that size: E A / h, A its area up to ``CUSHION_FOOTPRINT_M2``.
+
+    Parameters
+    ----------
+    size_x_m, size_y_m : float
+        The tile's extent [m].
+    height_m : float
+        Its thickness [m].
+
+    Returns
+    -------
+    float
+        The tile's stiffness along z [N/m] (1.4e5 N/m for a tile as large as a sole and 10 mm thick:
+        1.7 mm under the whole robot).
+    """
+    return CUSHION_MODULUS_PA * min(size_x_m * size_y_m, CUSHION_FOOTPRINT_M2) / height_m
+
+
+def tile_damping_n_s_per_m(stiffness_n_per_m: float) -> float:
+    """Viscous damping [N s/m] equivalent to the foam's loss factor under the robot on one sole.
+
+    c = eta k / omega, omega = sqrt(k / m), m = ``CUSHION_CARRIED_KG``.
+
+    Parameters
+    ----------
+    stiffness_n_per_m : float
+        The tile's stiffness [N/m].
+
+    Returns
+    -------
+    float
+        The damping coefficient [N s/m].
+    """
+    return pad_damping_n_s_per_m(stiffness_n_per_m, CUSHION_CARRIED_KG, CUSHION_LOSS_FACTOR)
+
+
 def build_skeleton(terrain: Terrain, name: str = "terrain") -> dart.dynamics.Skeleton:
-    """The terrain as one static DART skeleton: one body, one shape node per solid.
+    """The terrain as one DART skeleton: one body welded to the world, one shape node per rigid solid.
 
     Each shape node has collision, dynamics (its segment's friction) and
     visual aspects. The body is named ``name`` too; contacts report it.
+    Soft blocks (``terrain.soft``) are bodies of their own, ``{name}_tile_{i}``,
+    each on a prismatic joint whose axis points down (positive: compressed);
+    the skeleton is then mobile, and ``robot.sim.world.Simulation`` springs
+    the tiles.
 
     Examples
     --------
@@ -449,10 +520,15 @@ def build_skeleton(terrain: Terrain, name: str = "terrain") -> dart.dynamics.Ske
     skeleton = dart.dynamics.Skeleton(name)
     _, body = skeleton.createWeldJointAndBodyNodePair()
     body.setName(name)
-    for x_min, x_max, y_min, y_max, z_min, z_max, friction in terrain.blocks:
+    tiles = 0
+    for (x_min, x_max, y_min, y_max, z_min, z_max, friction), soft in zip(terrain.blocks, terrain.soft):
         size = np.array([x_max - x_min, y_max - y_min, z_max - z_min])
         centre = np.array([x_max + x_min, y_max + y_min, z_max + z_min]) / 2
-        _add_shape(body, dart.dynamics.BoxShape(size), centre, np.eye(3), friction)
+        if soft:
+            _add_tile(body, f"{name}_tile_{tiles}", size, centre, friction)
+            tiles += 1
+        else:
+            _add_shape(body, dart.dynamics.BoxShape(size), centre, np.eye(3), friction)
     for x, y, radius, z_min, z_max, friction in terrain.cylinders:
         shape = dart.dynamics.CylinderShape(radius, z_max - z_min)  # axis along z
         _add_shape(body, shape, np.array([x, y, (z_min + z_max) / 2]), np.eye(3), friction)
@@ -463,8 +539,27 @@ def build_skeleton(terrain: Terrain, name: str = "terrain") -> dart.dynamics.Ske
         top_centre = np.array([(x_start + x_end) / 2, 0.0, (z_start + z_end) / 2])
         size = np.array([math.hypot(x_end - x_start, z_end - z_start), 2 * GROUND_HALF_WIDTH_M, thickness])
         _add_shape(body, dart.dynamics.BoxShape(size), top_centre - rotation[:, 2] * thickness / 2, rotation, friction)
-    skeleton.setMobile(False)
+    skeleton.setMobile(tiles > 0)
     return skeleton
+
+
+def _add_tile(ground, name: str, size_m: np.ndarray, centre_m: np.ndarray, friction: float) -> None:
+    """A foam tile of ``size_m`` centred at ``centre_m``, on a prismatic joint below the ``ground`` body."""
+    props = dart.dynamics.PrismaticJointProperties()
+    props.mName = name
+    props.mAxis = np.array([0.0, 0.0, -1.0])
+    transform = dart.math.Isometry3()
+    transform.set_translation(centre_m)
+    props.mT_ParentBodyToJoint = transform
+    joint, tile = ground.createPrismaticJointAndBodyNodePair(
+        props, dart.dynamics.BodyNodeProperties(dart.dynamics.BodyNodeAspectProperties(name)))
+    mass = CUSHION_DENSITY_KG_M3 * float(np.prod(size_m))
+    x, y, z = size_m
+    tile.setMass(mass)
+    tile.setMomentOfInertia(mass * (y * y + z * z) / 12, mass * (x * x + z * z) / 12, mass * (x * x + y * y) / 12,
+                            0, 0, 0)
+    _add_shape(tile, dart.dynamics.BoxShape(size_m), np.zeros(3), np.eye(3), friction)
+    joint.setActuatorType(dart.dynamics.ActuatorType.SERVO)  # its force limits are the foam's: robot.sim.world
 
 
 def _add_shape(body, shape, centre_m: np.ndarray, rotation: np.ndarray, friction: float) -> None:

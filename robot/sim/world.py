@@ -4,6 +4,18 @@
 :meth:`Simulation.step` sets the servo commands and any active push before
 every step. The world's collision detector is Bullet: it handles many small
 bumps at speed and answers ray casts (the laser).
+
+The rubber pads under the robot's limb ends and the foam tiles of soft
+ground are springs and dampers. DART's own joint springs do not carry a
+contact load (the contact solver does not see them: a pad on a joint spring
+sank through its spring, docs/simulation.md), so each is a velocity servo on
+its prismatic joint, commanded back to its rest position within one step
+with at most the force |k x + c v| of its spring and damper (x its
+compression, v the rate): the contact solver meets that force exactly, and
+a pad in the air returns to rest without overshoot. (A position limit on
+such a joint would switch its servo off while the joint is at the limit:
+DART's joint constraint enforces one or the other.) :meth:`Simulation.step`
+sets these before every step too.
 """
 
 from __future__ import annotations
@@ -16,17 +28,81 @@ from scipy.spatial.transform import Rotation
 
 from robot.sim import body_spec as spec
 from robot.sim.body import Robot, build_robot, close_body_pairs
+from robot.sim.terrain import tile_damping_n_s_per_m, tile_stiffness_n_per_m
 
 GRAVITY_MPS2 = 9.81
+SPRING_RETURN_S = 0.02
 
 
 @dataclass(frozen=True)
 class State:
-    """Enough to replay an episode from a moment: positions, velocities, time."""
+    """Enough to replay an episode from a moment: positions, velocities, time, and the sprung tiles' state."""
 
     positions: np.ndarray
     velocities: np.ndarray
     time_s: float
+    terrain_positions: tuple = ()  #: per terrain skeleton, as ``Simulation.terrain``
+    terrain_velocities: tuple = ()
+
+
+@dataclass(frozen=True)
+class Springs:
+    """Sprung prismatic DOFs of one skeleton: the servos that act as springs and dampers.
+
+    Parameters
+    ----------
+    skeleton : dartpy Skeleton
+    dofs : numpy.ndarray
+        The DOF indices; each joint's position is its compression [m].
+    stiffness_n_per_m, damping_n_s_per_m : numpy.ndarray
+        Per DOF.
+    """
+
+    skeleton: "dart.dynamics.Skeleton"
+    dofs: np.ndarray
+    stiffness_n_per_m: np.ndarray
+    damping_n_s_per_m: np.ndarray
+    return_s: float = 0.0
+
+    def set_commands(self, commands: np.ndarray, time_step_s: float) -> None:
+        """Write the springs' servo commands into ``commands`` (all the skeleton's DOFs) and their force limits.
+
+        Parameters
+        ----------
+        commands : numpy.ndarray
+            The skeleton's velocity commands, changed in place at ``dofs``.
+        time_step_s : float
+            The physics step [s]: each spring is commanded back to rest within it.
+        """
+        x = self.skeleton.getPositions()[self.dofs]
+        v = self.skeleton.getVelocities()[self.dofs]
+        commands[self.dofs] = -x / max(time_step_s, self.return_s)
+        force = -(self.stiffness_n_per_m * x + self.damping_n_s_per_m * v)  # on the joint, along its axis
+        self.skeleton.setForceLowerLimits(self.dofs, np.minimum(force, 0.0))
+        self.skeleton.setForceUpperLimits(self.dofs, np.maximum(force, 0.0))
+
+
+def tile_springs(skeleton) -> Springs | None:
+    """The sprung tiles of a terrain skeleton (``robot.sim.terrain.build_skeleton``), or None without any.
+
+    Parameters
+    ----------
+    skeleton : dartpy Skeleton
+        A terrain skeleton.
+
+    Returns
+    -------
+    Springs or None
+        Each tile's stiffness from its box (``tile_stiffness_n_per_m``).
+    """
+    joints = [skeleton.getJoint(i) for i in range(skeleton.getNumJoints())]
+    tiles = [j for j in joints if j.getType() == "PrismaticJoint"]
+    if not tiles:
+        return None
+    sizes = [j.getChildBodyNode().getShapeNode(0).getShape().getSize() for j in tiles]
+    stiffness = np.array([tile_stiffness_n_per_m(*size) for size in sizes])
+    return Springs(skeleton, np.array([j.getIndexInSkeleton(0) for j in tiles]), stiffness,
+                   np.array([tile_damping_n_s_per_m(k) for k in stiffness]), SPRING_RETURN_S)
 
 
 @dataclass(frozen=True)
@@ -92,6 +168,10 @@ class Simulation:
         self._commands = np.zeros(skeleton.getNumDofs())
         self.robot_bodies = _body_names([skeleton])  #: names, for telling contacts apart
         self.terrain_bodies = _body_names(self.terrain)
+        self.pads = Springs(skeleton, self.robot.pad_dofs, self.robot.pad_stiffness_n_per_m,
+                            self.robot.pad_damping_n_s_per_m, SPRING_RETURN_S)
+        self.tiles = [(springs, np.zeros(springs.skeleton.getNumDofs()))
+                      for springs in map(tile_springs, self.terrain) if springs is not None]
 
     @property
     def time_s(self) -> float:
@@ -102,15 +182,32 @@ class Simulation:
         return self.world.getTimeStep()
 
     def save(self) -> State:
-        """The state now (about 20 us; replay from it is deterministic)."""
+        """The state now (about 20 us; replay from it is deterministic).
+
+        Returns
+        -------
+        State
+            The robot's and the terrain skeletons' positions and velocities, and the time.
+        """
         skeleton = self.robot.skeleton
-        return State(skeleton.getPositions().copy(), skeleton.getVelocities().copy(), self.time_s)
+        return State(skeleton.getPositions().copy(), skeleton.getVelocities().copy(), self.time_s,
+                     tuple(t.getPositions().copy() for t in self.terrain),
+                     tuple(t.getVelocities().copy() for t in self.terrain))
 
     def restore(self, state: State) -> None:
-        """Go back to a saved state."""
+        """Go back to a saved state.
+
+        Parameters
+        ----------
+        state : State
+            From :meth:`save` of this simulation.
+        """
         skeleton = self.robot.skeleton
         skeleton.setPositions(state.positions)
         skeleton.setVelocities(state.velocities)
+        for terrain, positions, velocities in zip(self.terrain, state.terrain_positions, state.terrain_velocities):
+            terrain.setPositions(positions)
+            terrain.setVelocities(velocities)
         self.world.setTime(state.time_s)
 
     def step(self, joint_targets_rad: np.ndarray, joint_rates_rad_s: np.ndarray | None = None) -> None:
@@ -124,7 +221,11 @@ class Simulation:
         if joint_rates_rad_s is not None:
             rate += joint_rates_rad_s
         self._commands[self._actuated] = np.clip(rate, -self._speed_limits, self._speed_limits)
+        self.pads.set_commands(self._commands, self.time_step_s)
         self.robot.skeleton.setCommands(self._commands)
+        for springs, commands in self.tiles:
+            springs.set_commands(commands, self.time_step_s)
+            springs.skeleton.setCommands(commands)
         now = self.time_s
         for push in self.pushes:
             if push.start_s <= now < push.start_s + push.duration_s:
@@ -133,11 +234,21 @@ class Simulation:
         self.world.step()
 
     def contacts(self) -> list[tuple[str, str]]:
-        """Body-name pairs in contact after the last step (robot or terrain bodies)."""
+        """Body-name pairs in contact after the last step (robot or terrain bodies).
+
+        A limb end's pad is reported as its limb end (``Robot.limb_end_of``):
+        the pads are part of the sole or hand.
+
+        Returns
+        -------
+        list of (str, str)
+            One pair per contact point.
+        """
         result = self.world.getLastCollisionResult()
+        name = self.robot.limb_end_of
         pairs = []
         for i in range(result.getNumContacts()):
             contact = result.getContact(i)
-            pairs.append((contact.collisionObject1.getShapeFrame().getBodyNode().getName(),
-                          contact.collisionObject2.getShapeFrame().getBodyNode().getName()))
+            pairs.append((name(contact.collisionObject1.getShapeFrame().getBodyNode().getName()),
+                          name(contact.collisionObject2.getShapeFrame().getBodyNode().getName())))
         return pairs
