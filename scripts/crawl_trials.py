@@ -20,9 +20,11 @@ import numpy as np
 from falling_risk.cli import Command, positive_float, run_standalone
 from falling_risk.progress import progress
 from robot.episode.falls import FallDetector
+from robot.episode.observe import attach_sensing
 from robot.gait.crawl import SPLAYED_STANCE, CrawlStance, CrawlWalker, stance_positions
+from robot.sim.body import build_robot
 from robot.sim.course import Course
-from robot.sim.sensors import measured_zmp, torso_heading_rad, torso_pitch_roll_rad, torso_side_roll_rad
+from robot.sim.sensors import measured_zmp, torso_heading_rad, torso_pitch_roll_rad, torso_side_roll_rad  # the truth
 from robot.sim.terrain import Flat, RoughGround, Steps, build_skeleton
 from robot.sim.world import Simulation, placed
 
@@ -50,15 +52,17 @@ def trial(course: str, speed_mps: float, seed: int = 0, distance_m: float = 2.5,
     rng = np.random.default_rng(seed)
     start_stance = walker_kwargs.get("start_stance") or walker_kwargs.get("stance", CrawlStance())
     q = stance_positions(sim.robot, start_stance, [0.0, 0.0, float(terrain.height_at(0.0, 0.0)) + 0.001])
-    sim.robot.skeleton.setPositions(placed(q, rng.uniform(-0.2, 0.2), [*rng.uniform(-0.05, 0.05, 2), 0.0]))
-    walker = CrawlWalker.from_robot(sim.robot, speed_mps=speed_mps, **walker_kwargs)
+    start = placed(q, rng.uniform(-0.2, 0.2), [*rng.uniform(-0.05, 0.05, 2), 0.0])
+    sim.robot.skeleton.setPositions(start)
+    _, sensed = attach_sensing(sim, start, rng=rng)  # the walker sees the sensors through the estimate
+    walker = CrawlWalker.from_robot(build_robot(), sensed, speed_mps=speed_mps, **walker_kwargs)
     detector = FallDetector()
     max_s = max_s or 1.3 * distance_m / speed_mps + 10.0
     start_x = sim.robot.skeleton.getCOM()[0]
     rows, event, outcome, wall = [], None, "timeout", time.perf_counter()
     for k in range(round(max_s / sim.time_step_s)):
         if k % 2 == 0:
-            targets, rates, reference = walker.targets(sim.time_s, torso_pitch_roll_rad(sim.robot))
+            targets, rates, reference = walker.targets(sim.time_s, sensed)
         sim.step(targets, rates)
         if k % 20:
             continue

@@ -2,8 +2,9 @@
 
 Per seed: the robot stands at a random place and heading on the ground
 (x, y within 0.3 m, yaw within 0.4 rad) after a random settling time
-(0.2-1.0 s) in the start pose, and the force sensors the transition reads
-carry Gaussian noise (``--force-noise``, N per reading).
+(0.2-1.0 s) in the start pose, and the transition reads the sensor
+hardware (its default noise, bias and latency; the force sensors'
+noise ``--force-noise``, N per axis) through the state estimator.
 
 The contact solver splits a statically indeterminate load differently from
 one 1 ms step to the next, so a limb that carries 50 N on average reads 0
@@ -17,6 +18,7 @@ Run ``python scripts/transition_trials.py --help`` for the options.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 
 import numpy as np
@@ -25,10 +27,13 @@ from falling_risk.cli import Command, non_negative_float, positive_int, run_stan
 from falling_risk.progress import progress
 from robot.episode.falls import FallDetector
 from robot.episode.ground_truth import support_margin_m
+from robot.episode.observe import attach_sensing
 from robot.gait import transition
 from robot.gait.biped import BipedWalker
-from robot.gait.crawl import CrawlWalker, limb_normal_forces_n
-from robot.sim.sensors import limb_vertical_forces_n, torso_pitch_roll_rad
+from robot.gait.crawl import CrawlWalker
+from robot.sim.body import build_robot
+from robot.sim.hardware import SensorSpec
+from robot.sim.sensors import limb_vertical_forces_n
 from robot.sim.terrain import Flat, Terrain, build_skeleton
 from robot.sim.world import Simulation, placed
 
@@ -43,12 +48,11 @@ def trial(to: str, seed: int, force_noise_n: float = 0.0) -> dict:
     walker = BipedWalker(robot) if to == "quadruped" else CrawlWalker(robot)
     q = placed(walker.initial_positions(0.001), rng.uniform(-0.4, 0.4), [*rng.uniform(-0.3, 0.3, 2), 0.0])
     robot.skeleton.setPositions(q)
+    _, sensed = attach_sensing(sim, q, dataclasses.replace(SensorSpec(), force_noise_n=force_noise_n), rng)
     hold = q[sorted(robot.dof.values())]
     for _ in range(int(rng.uniform(0.2, 1.0) / sim.time_step_s)):
         sim.step(hold)
-    transition.limb_normal_forces_n = lambda r: {limb: max(force + rng.normal(0.0, force_noise_n), 0.0)
-                                                for limb, force in limb_normal_forces_n(r).items()}
-    controller = transition.Transition(robot, robot.skeleton.getPositions(), to=to)
+    controller = transition.Transition(build_robot(), sensed.positions(), to=to)
     detector = FallDetector()
     start_s, step = sim.time_s, 0
     margins, windowed, event, worst_segment = [], [], None, None
@@ -58,7 +62,7 @@ def trial(to: str, seed: int, force_noise_n: float = 0.0) -> dict:
         if step % 2 == 0:
             if controller.done(t) or t > 2 * controller.duration_s:
                 break
-            targets, rates, reference = controller.targets(t, torso_pitch_roll_rad(robot))
+            targets, rates, reference = controller.targets(t, sensed)
         sim.step(targets, rates)
         step += 1
         margin = support_margin_m(robot)
@@ -72,7 +76,6 @@ def trial(to: str, seed: int, force_noise_n: float = 0.0) -> dict:
                 break
         if t > controller.duration_s - 0.2:
             final_loads.append(list(limb_vertical_forces_n(robot).values()))
-    transition.limb_normal_forces_n = limb_normal_forces_n
     loads = np.mean(final_loads, axis=0) if final_loads else np.full(4, np.nan)
     return {"to": to, "seed": seed, "event": event, "duration_s": sim.time_s - start_s,
             "min_margin_m": float(np.nanmin(margins)), "min_window_margin_m": float(np.nanmin(windowed)),
@@ -81,8 +84,8 @@ def trial(to: str, seed: int, force_noise_n: float = 0.0) -> dict:
 
 def _add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seeds", type=positive_int, default=10, help="trials per direction")
-    parser.add_argument("--force-noise", type=non_negative_float, default=2.0,
-                        help="Gaussian noise of every limb force reading [N]")
+    parser.add_argument("--force-noise", type=non_negative_float, default=SensorSpec().force_noise_n,
+                        help="Gaussian noise of each force axis of the limb-end sensors [N]")
 
 
 def _run(args: argparse.Namespace) -> None:

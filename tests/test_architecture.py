@@ -23,13 +23,23 @@ FORBIDDEN = [
     ("robot.sim", "robot.gait", "the world knows no gait"),
     ("robot.sim", "robot.episode", "the world knows no episode"),
     ("robot.sim", "robot.locomotion", "the world knows no decision layer"),
+    ("robot.sim", "robot.estimation", "the world knows no robot software"),
     ("robot.gait", "robot.episode", "a walker knows no episode"),
     ("robot.gait", "robot.locomotion", "a walker takes commands, it does not decide them"),
+    ("robot.gait", "robot.sim.world", "a walker sees the state estimate, never the simulator"),
+    ("robot.gait", "robot.sim.hardware", "a walker sees the state estimate, not the raw readings"),
+    ("robot.estimation", "robot.sim.world", "the estimator sees sensor readings only, never the simulator"),
+    ("robot.estimation", "robot.sim.hardware", "the estimator takes readings, whatever made them"),
+    ("robot.estimation", "robot.gait", "the estimate knows no walker"),
+    ("robot.estimation", "robot.episode", "the estimate knows no episode"),
+    ("robot.estimation", "robot.locomotion", "the estimate knows no decision layer"),
+    ("robot.locomotion", "robot.estimation", "the locomotion layer sees Falling Risk only"),
 ]
 #: In learning, only the campaign (making simulation data) and the command line import the robot.
 ROBOT_USERS_IN_LEARNING = ("learning.campaign", "learning.cli")
 #: Modules that must import without dartpy.
 DART_FREE = ("falling_risk", "falling_risk.cli", "robot.locomotion", "robot.locomotion.analysis", "robot.gait.lipm",
+             "robot.estimation.attitude",
              "robot.gait.kinematics", "robot.sim.body_spec", "learning.base", "learning.baselines", "learning.cpt",
              "learning.em", "learning.classifier", "learning.structure", "learning.evaluation")
 

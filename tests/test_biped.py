@@ -4,9 +4,10 @@ import numpy as np
 import pytest
 
 from robot.episode.falls import FallDetector
+from robot.episode.observe import attach_sensing
 from robot.gait.biped import BipedWalker
+from robot.sim.body import SIDES
 from robot.sim.course import Course, load_course
-from robot.sim.sensors import torso_pitch_roll_rad
 from robot.sim.terrain import Flat, RoughGround, build_skeleton
 from robot.sim.world import Simulation
 
@@ -17,11 +18,13 @@ def walk(speed_mps, seconds, course="flat", **walker_options):
     course = load_course(course) if isinstance(course, str) else course
     sim = Simulation([build_skeleton(course.terrain())])
     walker = BipedWalker(sim.robot, **walker_options)
-    sim.robot.skeleton.setPositions(walker.initial_positions(ground_z_m=0.001))
+    start = walker.initial_positions(ground_z_m=0.001)
+    sim.robot.skeleton.setPositions(start)
+    _, sensed = attach_sensing(sim, start)
     walker.planner.set_speed(speed_mps)
     detector, trace = FallDetector(), []
     for k in range(int(round(seconds / sim.time_step_s))):
-        targets, rates, reference = walker.targets(sim.time_s, torso_pitch_roll_rad(sim.robot))
+        targets, rates, reference = walker.targets(sim.time_s, sensed)
         sim.step(targets, rates)
         if k % 10 == 0:
             if event := detector.check(sim):
@@ -67,6 +70,22 @@ def test_the_force_feedbacks_carry_it_over_low_boxes():
     assert stiff is not None and stiff.kind == "fall"
 
 
+class Leaning:
+    """What the robot would sense with its torso rolled by ``roll_rad``, still, its soles unloaded."""
+
+    def __init__(self, roll_rad):
+        self.tilt_rad = (0.0, roll_rad)
+        self.tilt_rate_rad_s = np.zeros(2)
+
+    @staticmethod
+    def sole_normal_forces_n():
+        return dict.fromkeys(SIDES, 0.0)
+
+    @staticmethod
+    def sole_pressure_moments_nm():
+        return {side: np.zeros(2) for side in SIDES}
+
+
 def test_the_swing_foot_lands_under_a_body_that_leans_sideways():
     # Step adjustment: with the torso rolled 0.05 rad to the left (its left side
     # down), the left swing foot is placed further left than with it upright.
@@ -78,7 +97,7 @@ def test_the_swing_foot_lands_under_a_body_that_leans_sideways():
         walker.planner.set_speed(0.08)
         time_s, swing_s = 0.0, 0.0
         while swing_s < 0.4:
-            targets, _, reference = walker.targets(time_s, (0.0, roll_rad))
+            targets, _, reference = walker.targets(time_s, Leaning(roll_rad))
             swing_s += 0.002 if reference.stance == "right" else 0.0
             time_s += 0.002
         q = sim.robot.skeleton.getPositions()

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from robot.episode.falls import FallDetector
+from robot.episode.observe import attach_sensing
 from robot.gait.crawl import (
     CYCLE,
     LIMBS,
@@ -25,7 +26,8 @@ from robot.gait.kinematics import (
 )
 from robot.gait.switcher import GaitSwitcher
 from robot.sim.body import build_robot
-from robot.sim.sensors import torso_heading_rad, torso_pitch_roll_rad, torso_side_roll_rad
+from robot.sim.hardware import SensorSpec
+from robot.sim.sensors import torso_heading_rad, torso_side_roll_rad
 from robot.sim.terrain import Flat, Terrain, build_skeleton
 from robot.sim.world import Simulation, placed
 
@@ -47,15 +49,18 @@ def crawl(speed_mps, seconds, commands=(), start_yaw_rad=0.0, start_stance=None,
     """
     sim = Simulation([build_skeleton(Terrain.from_segments([Flat(2.0)]))])
     q = stance_positions(sim.robot, start_stance or walker_kwargs.get("stance", CrawlStance()), (0.0, 0.0, 0.001))
-    sim.robot.skeleton.setPositions(placed(q, start_yaw_rad, [0.0, 0.0, 0.0]))
-    walker = CrawlWalker.from_robot(sim.robot, speed_mps=speed_mps, start_stance=start_stance, **walker_kwargs)
+    start = placed(q, start_yaw_rad, [0.0, 0.0, 0.0])
+    sim.robot.skeleton.setPositions(start)
+    _, sensed = attach_sensing(sim, start)
+    walker = CrawlWalker.from_robot(sim.robot, sensed, speed_mps=speed_mps, start_stance=start_stance,
+                                    **walker_kwargs)
     commands = list(commands)
     trace, reference = [], None
     for k in range(round(seconds / sim.time_step_s)):
         if k % 2 == 0:  # the controller every 2 ms, as in robot.episode
             if commands and sim.time_s >= commands[0][0] and reference is not None and reference.is_double_support:
                 commands.pop(0)[1](walker)
-            targets, rates, reference = walker.targets(sim.time_s, torso_pitch_roll_rad(sim.robot))
+            targets, rates, reference = walker.targets(sim.time_s, sensed)
         sim.step(targets, rates)
         if k % 20 == 0:
             if event := FALLS.check(sim, tilt_reference_rad=reference.torso_tilt_rad):
@@ -118,11 +123,13 @@ def test_the_crawl_places_the_hand_level_with_the_shoulder_yaw():
 def test_the_start_stance_stands_on_all_four_limbs():
     sim = Simulation([build_skeleton(Terrain.from_segments([Flat(1.0)]))])
     walker = CrawlWalker(sim.robot)
-    sim.robot.skeleton.setPositions(walker.initial_positions(ground_z_m=0.001))
-    targets = sim.robot.skeleton.getPositions()[sorted(sim.robot.dof.values())]
+    start = walker.initial_positions(ground_z_m=0.001)
+    sim.robot.skeleton.setPositions(start)
+    _, sensed = attach_sensing(sim, start)
+    targets = start[sorted(sim.robot.dof.values())]
     for _ in range(500):
         sim.step(targets)
-    loads = limb_normal_forces_n(sim.robot)
+    loads = limb_normal_forces_n(sensed)
     assert sum(loads.values()) == pytest.approx(sim.robot.skeleton.getMass() * 9.81, rel=0.05)
     assert min(loads.values()) > 20.0
 
@@ -152,9 +159,11 @@ def test_the_splayed_stance_keeps_the_knees_high_and_clear_of_the_trunk():
 
 
 def test_from_robot_takes_the_origin_where_the_soles_stand():
-    robot = build_robot()
-    robot.skeleton.setPositions(CrawlWalker(robot, origin_m=(0.3, 0.1, 0.02)).initial_positions(ground_z_m=0.02))
-    assert np.allclose(CrawlWalker.from_robot(robot).origin_m, [0.3, 0.1, 0.02], atol=1e-9)
+    sim = Simulation([])
+    start = CrawlWalker(sim.robot, origin_m=(0.3, 0.1, 0.02)).initial_positions(ground_z_m=0.02)
+    sim.robot.skeleton.setPositions(start)
+    _, sensed = attach_sensing(sim, start, SensorSpec.ideal())  # 24-bit encoders: the pose to a micrometre
+    assert np.allclose(CrawlWalker.from_robot(build_robot(), sensed).origin_m, [0.3, 0.1, 0.02], atol=1e-5)
 
 
 def test_decision_points_come_every_half_stride():

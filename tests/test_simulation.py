@@ -87,6 +87,6 @@ def test_the_support_shift_keeps_the_frame_of_the_feet_when_the_solver_unloads_b
              robot.soles.items()}
     planned = {side: position - [1.0, 0.5, 0.0] for side, position in soles.items()}  # a plan in its own frame
     loaded = {"left_sole": (None, 100.0), "right_sole": (None, 0.0)}
-    assert np.allclose(support_shift_m(robot, planned, loaded), [1.0, 0.5])
+    assert np.allclose(support_shift_m(soles, planned, loaded), [1.0, 0.5])
     unloaded = {"left_sole": (None, 0.0), "right_sole": (None, 0.0)}  # one 1 ms step of the contact solver
-    assert np.allclose(support_shift_m(robot, planned, unloaded), [1.0, 0.5])
+    assert np.allclose(support_shift_m(soles, planned, unloaded), [1.0, 0.5])

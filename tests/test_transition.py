@@ -5,13 +5,14 @@ import pytest
 
 from robot.episode.falls import FallDetector
 from robot.episode.ground_truth import support_margin_m
+from robot.episode.observe import attach_sensing
 from robot.gait.biped import BipedWalker
 from robot.gait.crawl import CrawlStance, CrawlWalker
 from robot.gait.transition import Transition
+from robot.sim.body import build_robot
 from robot.sim.sensors import (
     BOTTOM_Z_M,
     limb_vertical_forces_n,
-    torso_pitch_roll_rad,
     torso_tilt_rad,
 )
 from robot.sim.terrain import Flat, Terrain, build_skeleton
@@ -29,14 +30,15 @@ def run(to):
     robot = sim.robot
     start = (BipedWalker(robot) if to == "quadruped" else CrawlWalker(robot)).initial_positions(0.001)
     robot.skeleton.setPositions(start)
+    _, sensed = attach_sensing(sim, start)
     for _ in range(300 if to == "quadruped" else 1000):
         sim.step(start[sorted(robot.dof.values())])
-    transition = Transition(robot, robot.skeleton.getPositions(), to=to)
+    transition = Transition(build_robot(), sensed.positions(), to=to)
     detector, start_s, step = FallDetector(), sim.time_s, 0
     margins, windows, references, final_loads, event = [], [], [], [], None
     while not transition.done(sim.time_s - start_s) and event is None:
         if step % 2 == 0:
-            targets, rates, reference = transition.targets(sim.time_s - start_s, torso_pitch_roll_rad(robot))
+            targets, rates, reference = transition.targets(sim.time_s - start_s, sensed)
             references.append(reference)
         sim.step(targets, rates)
         step += 1
@@ -47,7 +49,7 @@ def run(to):
         if sim.time_s - start_s > transition.duration_s - 0.2:
             final_loads.append(limb_vertical_forces_n(robot))
     loads = {limb: np.mean([loads[limb] for loads in final_loads]) for limb in final_loads[0]}
-    return {"sim": sim, "event": event, "duration_s": sim.time_s - start_s, "windows": windows,
+    return {"sim": sim, "sensed": sensed, "event": event, "duration_s": sim.time_s - start_s, "windows": windows,
             "references": references, "loads": loads, "targets": targets}
 
 
@@ -81,8 +83,7 @@ def test_it_ends_in_the_crawl_stance_on_four_loaded_limbs(down):
 
 
 def test_the_crawl_takes_over_without_a_jump(down):
-    robot = down["sim"].robot
-    targets, _, _ = CrawlWalker.from_robot(robot).targets(0.0)
+    targets, _, _ = CrawlWalker.from_robot(build_robot(), down["sensed"]).targets(0.0, down["sensed"])
     assert np.abs(targets - down["targets"]).max() < 0.05
 
 

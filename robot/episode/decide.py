@@ -11,7 +11,6 @@ from __future__ import annotations
 
 from robot.episode.observe import PolicyView
 from robot.gait.switcher import WALKING, GaitSwitcher
-from robot.sim.body import Robot
 
 
 class Decider:
@@ -32,7 +31,7 @@ class Decider:
         self._due = True  # a decision point has come and not been decided at yet
         self._was_double_support = False
 
-    def at(self, time_s: float, reference, motion: GaitSwitcher, robot: Robot) -> None:
+    def at(self, time_s: float, reference, motion: GaitSwitcher, cog_x_m: float) -> None:
         """After the walker's targets of ``time_s`` [s]: decide if a decision point is due and can be decided.
 
         Parameters
@@ -42,14 +41,14 @@ class Decider:
             What the walker plans now (its double support starts decision points).
         motion : GaitSwitcher
             Takes the decision.
-        robot : Robot
-            Whose COG x the decision point carries.
+        cog_x_m : float
+            The robot's estimated COG x [m] (odometry frame), which the decision point carries.
         """
         self._due |= reference.is_double_support and not self._was_double_support
         self._was_double_support = reference.is_double_support
         if not (self._due and motion.mode == WALKING and self.view.ready()):
             return
-        point = self.view.point(time_s, motion.gait, motion.speed_mps, float(robot.skeleton.getCOM()[0]))
+        point = self.view.point(time_s, motion.gait, motion.speed_mps, cog_x_m)
         decision = self.policy.decide(point)
         motion.command(decision.gait, decision.speed_mps)
         self.rows.append({"time_s": time_s, "cog_x_m": point.cog_x_m, "gait": point.gait, "next_gait": decision.gait,

@@ -14,8 +14,10 @@ x5  ground slope ahead                                   rad    laser scan
 x6  step height ahead                                    m      laser scan
 ==  ===================================================  =====  ===========================
 
-Sensor noise is Gaussian per quantity, seeded; a ZMP with no foot loaded is
-NaN (the Falling Risk core reads it as a dropout, the worst case).
+Every quantity comes from the state estimator (:mod:`robot.estimation`),
+which sees only the sensor hardware's noisy, late readings
+(:mod:`robot.sim.hardware`); a ZMP with no foot loaded is NaN (the Falling
+Risk core reads it as a dropout, the worst case).
 """
 
 from __future__ import annotations
@@ -25,8 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from falling_risk.limits import GaitLimits
-from robot.sim.body import Robot
-from robot.sim.sensors import BOTTOM_Z_M, CONTACT_FORCE_N, limb_loads, torso_rate_rad_s, torso_tilt_rad
+from robot.sim.sensors import CONTACT_FORCE_N
 
 #: The measurement vector's names, as the episode log's columns: the paper's x1..x6.
 MEASUREMENTS = GaitLimits.paper().columns
@@ -34,15 +35,21 @@ MEASUREMENTS = GaitLimits.paper().columns
 
 @dataclass(frozen=True)
 class SensorNoise:
-    """Standard deviation of the Gaussian noise on each sensed quantity."""
+    """Standard deviation of extra Gaussian noise on each of x1..x4, on top of the sensor model.
 
-    zmp_m: float = 0.002
-    cog_m: float = 0.002
-    tilt_rad: float = 0.002
-    rate_rad_s: float = 0.01
+    The readings already carry the noise, bias, quantisation and latency of
+    the sensor hardware (:class:`robot.sim.hardware.SensorSpec`) through the
+    state estimator, so the default adds nothing; a campaign draws these to
+    vary how well the readings track the truth.
+    """
+
+    zmp_m: float = 0.0
+    cog_m: float = 0.0
+    tilt_rad: float = 0.0
+    rate_rad_s: float = 0.0
 
 
-def support_shift_m(robot: Robot, planned_soles_m, loads=None) -> np.ndarray:
+def support_shift_m(soles_m, planned_soles_m, loads) -> np.ndarray:
     """How far (x, y) [m] the loaded soles stand from where the gait planned them, on average.
 
     A robot measures its ZMP and COG relative to its feet, and its gait plans
@@ -51,27 +58,57 @@ def support_shift_m(robot: Robot, planned_soles_m, loads=None) -> np.ndarray:
     the frame of the feet as they are. With no sole loaded (the contact
     solver leaves both unloaded for a 1 ms step now and then, and the
     biped's plan has no anchor in the world) both soles count: a shift of
-    zero read a ZMP error of 1.9 m once. ``loads`` is
-    :func:`robot.sim.sensors.limb_loads` of now, if already read.
+    zero read a ZMP error of 1.9 m once.
+
+    Parameters
+    ----------
+    soles_m : dict
+        Side -> the sole's bottom centre [m], as sensed (or, for the ground truth, as it is).
+    planned_soles_m : dict
+        Side -> where the gait planned it [m].
+    loads : dict
+        Limb end (``left_sole``, ...) -> (centre of pressure, normal force [N]).
+
+    Returns
+    -------
+    numpy.ndarray
+        (x, y) [m].
     """
-    loads = limb_loads(robot) if loads is None else loads
-    loaded = [side for side in robot.soles if loads[f"{side}_sole"][1] >= CONTACT_FORCE_N] or list(robot.soles)
-    return np.mean([robot.soles[side].getWorldTransform().multiply([0.0, 0.0, BOTTOM_Z_M["sole"]])[:2]
-                    - planned_soles_m[side][:2] for side in loaded], axis=0)
+    loaded = [side for side in soles_m if loads[f"{side}_sole"][1] >= CONTACT_FORCE_N] or list(soles_m)
+    return np.mean([np.asarray(soles_m[side])[:2] - np.asarray(planned_soles_m[side])[:2] for side in loaded], axis=0)
 
 
-def error_measurements(robot: Robot, zmp_m, zmp_reference_m, cog_reference_m, tilt_reference_rad: float,
+def error_measurements(sensed, zmp_m, zmp_reference_m, cog_reference_m, tilt_reference_rad: float,
                        noise: SensorNoise, rng: np.random.Generator, support_shift=(0.0, 0.0)) -> np.ndarray:
-    """x1..x4 now, from the sensors and the references of the gait.
+    """x1..x4 now, from what the robot senses and the references of the gait.
 
-    ``zmp_m`` is the measured ZMP (x, y), from a :class:`robot.sim.sensors.ZmpFilter`;
-    ``support_shift`` moves the ZMP and COG references with the feet
-    (:func:`support_shift_m`).
+    Parameters
+    ----------
+    sensed : robot.estimation.state.StateEstimator
+        The COG of the body model in the encoder readings (x2), the torso's
+        tilt (x3) and its roll-pitch rate from the gyro (x4).
+    zmp_m : array_like
+        The measured ZMP (x, y) [m], from a :class:`robot.estimation.zmp.ZmpFilter` of the estimated limb loads.
+    zmp_reference_m, cog_reference_m : array_like
+        The gait's planned ZMP and COG [m].
+    tilt_reference_rad : float
+        The torso tilt the gait holds [rad].
+    noise : SensorNoise
+        Extra noise on x1..x4.
+    rng : numpy.random.Generator
+        Draws that noise.
+    support_shift : array_like
+        Moves the ZMP and COG references with the feet (:func:`support_shift_m`) [m].
+
+    Returns
+    -------
+    numpy.ndarray
+        x1..x4 [m, m, rad, rad/s].
     """
     zmp = np.asarray(zmp_m, dtype=float) - support_shift + rng.normal(0.0, noise.zmp_m, 2)
-    cog = robot.skeleton.getCOM()[:2] - support_shift + rng.normal(0.0, noise.cog_m, 2)
-    tilt = torso_tilt_rad(robot) + rng.normal(0.0, noise.tilt_rad)
-    rate = torso_rate_rad_s(robot) + rng.normal(0.0, noise.rate_rad_s)
+    cog = sensed.cog_m[:2] - support_shift + rng.normal(0.0, noise.cog_m, 2)
+    tilt = sensed.tilt_angle_rad + rng.normal(0.0, noise.tilt_rad)
+    rate = float(np.hypot(*sensed.tilt_rate_rad_s)) + rng.normal(0.0, noise.rate_rad_s)
     return np.array([
         np.linalg.norm(zmp - np.asarray(zmp_reference_m)[:2]),
         np.linalg.norm(cog - np.asarray(cog_reference_m)[:2]),

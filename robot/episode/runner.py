@@ -34,15 +34,16 @@ from falling_risk.progress import progress as progress_bar
 from robot.episode.decide import Decider
 from robot.episode.falls import Event, FallDetector
 from robot.episode.ground_truth import step_height_ahead_m, support_margin_m
-from robot.episode.measurements import MEASUREMENTS, SensorNoise
-from robot.episode.observe import Observation, Senses
+from robot.episode.measurements import MEASUREMENTS, SensorNoise, support_shift_m
+from robot.episode.observe import Observation, Senses, attach_sensing
 from robot.episode.policy import SpeedSchedule
 from robot.episode.render.poses import PoseRecorder, Poses
 from robot.gait.switcher import MAX_SPEED_MPS, GaitSwitcher, check_gait
-from robot.sim.body import BodyErrors, apply_body_errors
+from robot.sim.body import BodyErrors, apply_body_errors, build_robot
 from robot.sim.body_spec import SERVO_GAIN_1_S
 from robot.sim.course import Course, load_course
-from robot.sim.sensors import limb_vertical_forces_n, torso_pitch_roll_rad, torso_tilt_rad
+from robot.sim.hardware import SensorSpec
+from robot.sim.sensors import BOTTOM_Z_M, limb_loads, limb_vertical_forces_n, torso_pitch_roll_rad, torso_tilt_rad
 from robot.sim.terrain import RoughGround, build_skeleton
 from robot.sim.world import Push, Simulation
 
@@ -67,15 +68,19 @@ class EpisodeConfig:
         speed [m/s], read at every decision point (double support, or all
         limbs down), where the walker takes a new speed for its next step.
     seed : int
-        Drives the sensor noise and reseeds every rough segment of the
-        course, so the same seed gives the same episode.
+        Seeds the episode's one generator (the sensors' biases and noise, the
+        laser's noise) and reseeds every rough segment of the course, so the
+        same seed gives the same episode.
     duration_s : float
         The longest simulated time [s].
     time_step_s, controller_period_s, control_period_s, laser_period_s : float
         The physics step, and the periods [s] of the walking controller, of
         the sensors and the log, and of the laser: whole numbers of physics steps.
+    sensors : SensorSpec
+        The sensor hardware's noise, bias, resolution and latency (a small
+        humanoid's parts by default; docs/simulation.md has their sources).
     noise : SensorNoise
-        Of x1..x4.
+        Extra noise on x1..x4, on top of the sensors' (none by default).
     laser_noise_m : float
         Of the laser's ranges [m].
     pushes : tuple of Push
@@ -105,6 +110,7 @@ class EpisodeConfig:
     controller_period_s: float = 0.002
     control_period_s: float = 0.02
     laser_period_s: float = 0.1
+    sensors: SensorSpec = field(default_factory=SensorSpec)
     noise: SensorNoise = field(default_factory=SensorNoise)
     laser_noise_m: float = 0.0
     pushes: tuple[Push, ...] = ()
@@ -209,9 +215,9 @@ def run_episode(config: EpisodeConfig, policy=None, progress: bool = False) -> E
     for k in range(every.episode):
         if k % every.controller == 0:
             run.control()  # the walker's targets, and the decide step at a decision point
-        run.sim.step(run.targets, run.rates)
+        run.sim.step(run.targets, run.rates)  # the sensor hardware samples after it, the estimator takes the reading
         if k % every.zmp == 0:
-            run.senses.filter_zmp(run.robot, 2 * config.controller_period_s)
+            run.senses.filter_zmp(2 * config.controller_period_s)
         if k % every.control:
             continue
         bar.update(config.control_period_s)
@@ -252,11 +258,14 @@ class _Run:
                               servo_gain_1_s=SERVO_GAIN_1_S * config.body_errors.servo_gain_scale)
         apply_body_errors(self.sim.robot, config.body_errors)
         self.sim.pushes = list(config.pushes)
-        self.robot = self.sim.robot
-        self.motion = GaitSwitcher(self.robot, config.gait, transition_s=config.transition_s)
-        self.robot.skeleton.setPositions(
-            self.motion.initial_positions(ground_z_m=float(self.terrain.height_at(0.0, 0.0)) + 0.001))
-        self.senses = Senses(ground, config.noise, config.laser_noise_m, config.seed)
+        self.robot = self.sim.robot  # the simulated robot: for the sensor hardware, the ground truth and the end check
+        # the controllers plan with a body model of their own; they never hold the simulated robot
+        self.motion = GaitSwitcher(build_robot(), config.gait, transition_s=config.transition_s)
+        start = self.motion.initial_positions(ground_z_m=float(self.terrain.height_at(0.0, 0.0)) + 0.001)
+        self.robot.skeleton.setPositions(start)
+        rng = np.random.default_rng(config.seed)
+        self.hardware, estimator = attach_sensing(self.sim, start, config.sensors, rng)
+        self.senses = Senses(ground, estimator, config.noise, config.laser_noise_m, rng)
         self.detector = FallDetector()
         self.decider = Decider(policy, self.senses.view)
         self.rows: list[dict] = []
@@ -266,14 +275,16 @@ class _Run:
         self.targets = self.rates = self.reference = None  # of the walker's last controller period
 
     def control(self) -> None:
-        """The walker's targets for now, from the IMU's tilt; then the decide step."""
-        self.targets, self.rates, self.reference = self.motion.targets(self.sim.time_s,
-                                                                       torso_pitch_roll_rad(self.robot))
-        self.decider.at(self.sim.time_s, self.reference, self.motion, self.robot)
+        """The walker's targets for now, from what the robot senses; then the decide step."""
+        estimator = self.senses.estimator
+        self.targets, self.rates, self.reference = self.motion.targets(self.sim.time_s, estimator)
+        self.decider.at(self.sim.time_s, self.reference, self.motion, float(estimator.cog_m[0]))
 
     def observe(self, scan: bool) -> Observation:
-        """The observe step (:meth:`robot.episode.observe.Senses.observe`), against the walker's reference."""
-        return self.senses.observe(self.robot, self.motion, self.reference, scan)
+        """The observe step (:meth:`robot.episode.observe.Senses.observe`), against the walker's reference; with
+        ``scan`` the hardware casts a laser scan first."""
+        return self.senses.observe(self.motion, self.reference,
+                                   self.hardware.laser_scan(self.senses.laser) if scan else None)
 
     def end_check(self) -> bool:
         """True once the episode ends: a fall or a divergence read off the physics, or the COG past the goal."""
@@ -289,18 +300,26 @@ class _Run:
         robot, motion, reference = self.robot, self.motion, self.reference
         cog = robot.skeleton.getCOM()
         soles = {side: sole.getWorldTransform().translation() for side, sole in robot.soles.items()}
+        true_loads = limb_loads(robot)
+        true_shift = support_shift_m(
+            {side: sole.getWorldTransform().multiply([0.0, 0.0, BOTTOM_Z_M["sole"]]) for side, sole in robot.soles.items()},
+            reference.soles_m, true_loads)
+        estimator = self.senses.estimator
         self.rows.append({
             "time_s": self.sim.time_s, **dict(zip(MEASUREMENTS, seen.x)),
             "gait": motion.gait, "mode": motion.mode, "speed_cmd_mps": motion.speed_mps, "phase": reference.phase,
             "step_index": reference.step_index, "double_support": reference.is_double_support,
             "cog_x_m": cog[0], "cog_y_m": cog[1], "cog_z_m": cog[2],
+            **dict(zip(("cog_est_x_m", "cog_est_y_m", "cog_est_z_m"), estimator.cog_m)),
             "cog_ref_x_m": reference.cog_position_m[0], "cog_ref_y_m": reference.cog_position_m[1],
             "zmp_ref_x_m": reference.zmp_m[0], "zmp_ref_y_m": reference.zmp_m[1],
             **{f"load_{name}_n": load for name, load in limb_vertical_forces_n(robot).items()},
             # the ground truth, for labels and checks only
-            "support_margin_m": support_margin_m(robot, seen.loads),
-            "cog_error_true_m": float(np.linalg.norm(cog[:2] - seen.support_shift_m - reference.cog_position_m[:2])),
+            "support_margin_m": support_margin_m(robot, true_loads),
+            "cog_error_true_m": float(np.linalg.norm(cog[:2] - true_shift - reference.cog_position_m[:2])),
             "tilt_error_true_rad": abs(torso_tilt_rad(robot) - reference.torso_tilt_rad),
+            **dict(zip(("pitch_true_rad", "roll_true_rad"), torso_pitch_roll_rad(robot))),
+            **dict(zip(("pitch_est_rad", "roll_est_rad"), estimator.tilt_rad)),
             "terrain_left_m": float(self.terrain.height_at(soles["left"][0], soles["left"][1])),
             "terrain_right_m": float(self.terrain.height_at(soles["right"][0], soles["right"][1])),
             "step_height_ahead_true_m": step_height_ahead_m(self.terrain, seen.next_step_x_m),

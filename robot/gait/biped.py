@@ -33,12 +33,12 @@ import dataclasses
 
 import numpy as np
 
+from robot.estimation.attitude import GRAVITY_MPS2
 from robot.gait.kinematics import leg_inverse_kinematics, pelvis_position_for_cog_m
 from robot.gait.lipm import FootPose, LipmWalkPlanner
 from robot.sim.body import LEG_JOINTS, SIDES, Robot
-from robot.sim.body_spec import ANKLE_HEIGHT_M, SOLE
-from robot.sim.sensors import CONTACT_FORCE_N, sole_normal_forces_n
-from robot.sim.world import GRAVITY_MPS2
+from robot.sim.body_spec import SOLE
+from robot.sim.sensors import CONTACT_FORCE_N
 
 _STEP_PERIOD_S = LipmWalkPlanner().step_period_s  # of the default timing
 _LEVEL = np.eye(3)  # pelvis and soles are kept level
@@ -93,8 +93,10 @@ class BipedWalker:
     step_shift_s : float
         Time constant with which the swing foot moves to its shifted landing.
     rate_filter_s : float
-        Low-pass time constant of the tilt rate, a finite difference of the
-        measured tilt.
+        Low-pass time constant of the tilt rate, which the gyro measures
+        (its bias estimate taken off): its white noise (0.008 rad/s per
+        1 ms sample at the BMI088's density) and the rigid contacts' 1 ms
+        jolts are averaged over this.
     """
 
     def __init__(self, robot: Robot, planner: LipmWalkPlanner | None = None, tilt_gain: float = 1.0,
@@ -120,7 +122,6 @@ class BipedWalker:
         self._ankle_offset_rad = {side: np.zeros(2) for side in SIDES}  # (pitch, roll)
         self._swing_side: str | None = None  # the foot in the air in the last single support
         self._step_shift_m = {side: np.zeros(3) for side in SIDES}
-        self._tilt_rad = np.zeros(2)
         self._tilt_rate_rad_s = np.zeros(2)  # low-passed
         actuated = sorted(robot.dof.values())
         self._column = {name: actuated.index(index) for name, index in robot.dof.items()}
@@ -132,12 +133,27 @@ class BipedWalker:
         self._previous: tuple[float, np.ndarray] | None = None
 
     @classmethod
-    def from_robot(cls, robot: Robot, **kwargs) -> "BipedWalker":
+    def from_robot(cls, robot: Robot, sensed, **kwargs) -> "BipedWalker":
         """A walker that takes over a robot standing on its soles (after a transition).
 
         The joint targets depend only on where the feet are planned relative
-        to the pelvis, so the plan needs no anchor in the world.
+        to the pelvis, so the plan needs no anchor in the world, and nothing
+        of what the robot senses (``sensed``, taken for the interface the
+        crawl's ``from_robot`` shares).
+
+        Parameters
+        ----------
+        robot, sensed : Robot, StateEstimator
+            The body model (not the simulated robot) and what the robot senses, as for :class:`BipedWalker` and
+            :meth:`targets`.
+        **kwargs
+            The other parameters of :class:`BipedWalker`.
+
+        Returns
+        -------
+        BipedWalker
         """
+        del sensed
         return cls(robot, **kwargs)
 
     @property
@@ -171,20 +187,32 @@ class BipedWalker:
         q[3:6] = pelvis
         return q
 
-    def targets(self, time_s: float, tilt_rad=(0.0, 0.0)):
+    def targets(self, time_s: float, sensed):
         """(joint targets [rad], joint rates [rad/s], reference) at ``time_s``.
 
-        ``tilt_rad`` is the torso's measured (pitch, roll).
+        Parameters
+        ----------
+        time_s : float
+            The walker's clock [s].
+        sensed : robot.estimation.state.StateEstimator
+            What the robot senses: the torso's (pitch, roll) and their rates
+            from the IMU, the soles' normal forces and pressure moments.
+
+        Returns
+        -------
+        tuple
+            (joint targets [rad], joint rates [rad/s], the plan's ``WalkReference`` with the landings as commanded).
         """
         reference = self.planner.reference(time_s)
         dt_s = time_s - self._previous[0] if self._previous is not None else 0.0
         pelvis = pelvis_position_for_cog_m(reference.cog_position_m)
-        correction = self.tilt_gain * np.asarray(tilt_rad)
+        tilt_rad = np.asarray(sensed.tilt_rad, dtype=float)
+        correction = self.tilt_gain * tilt_rad
         targets = self._pose.copy()
         self._swing_side = {"left": "right", "right": "left"}.get(reference.stance, self._swing_side)
-        raise_m = self._foot_force_control(reference, dt_s)
-        self._sole_compliance(reference, dt_s)
-        self._step_adjustment(reference, dt_s, np.asarray(tilt_rad, dtype=float))
+        raise_m = self._foot_force_control(reference, dt_s, sensed.sole_normal_forces_n())
+        self._sole_compliance(reference, dt_s, sensed.sole_pressure_moments_nm())
+        self._step_adjustment(reference, dt_s, tilt_rad, np.asarray(sensed.tilt_rate_rad_s, dtype=float))
         for side, foot in (("left", reference.left_foot), ("right", reference.right_foot)):
             sole = foot.position_m + [0.0, 0.0, raise_m[side]] + self._step_shift_m[side]
             legs = leg_inverse_kinematics(side, pelvis, _LEVEL, sole, _LEVEL, clamp=True)
@@ -201,7 +229,7 @@ class BipedWalker:
         return targets, rates, dataclasses.replace(reference, left_foot=commanded["left"],
                                                    right_foot=commanded["right"])
 
-    def _foot_force_control(self, reference, dt_s: float) -> dict[str, float]:
+    def _foot_force_control(self, reference, dt_s: float, loads: dict[str, float]) -> dict[str, float]:
         """Sole height offsets [m] per side that steer the measured load split towards the plan's.
 
         A sole that lands early on a box is overloaded against the plan and
@@ -210,7 +238,6 @@ class BipedWalker:
         than its share in double support and is pushed down.
         """
         if self.force_gain_m_per_n_s > 0 and dt_s > 0:
-            loads = sole_normal_forces_n(self.robot)
             measured_n = loads["left"] - loads["right"]
             self._load_difference_n += min(dt_s / self.force_filter_s, 1.0) * (measured_n - self._load_difference_n)
             planned_n = (2 * _left_load_share(reference) - 1) * self._weight_n
@@ -223,7 +250,7 @@ class BipedWalker:
         half_m = self._leg_difference_m / 2
         return {"left": half_m, "right": -half_m}
 
-    def _sole_compliance(self, reference, dt_s: float) -> None:
+    def _sole_compliance(self, reference, dt_s: float, moments_nm: dict[str, np.ndarray]) -> None:
         """Turn the swing or just-landed ankle so that its sole's centre of pressure moves to the sole centre.
 
         A moment towards the toe (+x) turns the toe up (ankle pitch down); one
@@ -232,7 +259,7 @@ class BipedWalker:
         if self.ankle_damping_nm_s_per_rad <= 0 or dt_s <= 0:
             return
         blend = min(dt_s / self.force_filter_s, 1.0)
-        for side, moment_nm in _sole_pressure_moments_nm(self.robot).items():
+        for side, moment_nm in moments_nm.items():
             self._sole_moment_nm[side] += blend * (moment_nm - self._sole_moment_nm[side])
             follow = np.zeros(2)
             if side == self._swing_side:
@@ -241,7 +268,7 @@ class BipedWalker:
             offset = self._ankle_offset_rad[side]
             offset += dt_s * (follow - offset / self.ankle_return_s)
 
-    def _step_adjustment(self, reference, dt_s: float, tilt_rad: np.ndarray) -> None:
+    def _step_adjustment(self, reference, dt_s: float, tilt_rad: np.ndarray, rate_rad_s: np.ndarray) -> None:
         """Move the swing foot's landing sideways by the capture-point error of the leaning body.
 
         Rolling over its stance sole as one piece, the body puts its COG
@@ -251,11 +278,8 @@ class BipedWalker:
         by up to 0.03 rad on flat ground, which would lengthen every step.
         """
         if dt_s <= 0:
-            self._tilt_rad = tilt_rad
             return
-        rate = (tilt_rad - self._tilt_rad) / dt_s
-        self._tilt_rad = tilt_rad
-        self._tilt_rate_rad_s += min(dt_s / self.rate_filter_s, 1.0) * (rate - self._tilt_rate_rad_s)
+        self._tilt_rate_rad_s += min(dt_s / self.rate_filter_s, 1.0) * (rate_rad_s - self._tilt_rate_rad_s)
         swing = self._swing_side
         if self.step_gain == 0 or reference.stance in (swing, "both"):
             return
@@ -265,21 +289,6 @@ class BipedWalker:
         target = np.array([0.0, np.clip(-self.step_gain * capture_m[1], *lateral), 0.0])
         shift = self._step_shift_m[swing]
         shift += min(dt_s / self.step_shift_s, 1.0) * (target - shift)
-
-
-def _sole_pressure_moments_nm(robot: Robot) -> dict[str, np.ndarray]:
-    """Per sole, from its force sensor: normal force times the centre of pressure's (x, y) offset
-    from the sole's bottom centre, in the sole frame [N m].
-
-    Unlike the centre of pressure it goes smoothly to zero as the sole
-    unloads, so it can be filtered through touch-down and lift-off.
-    """
-    moments = {}
-    for side, sole in robot.soles.items():
-        wrench = sole.getParentJoint().getWrenchToChildBodyNode()  # [torque; force] in the sole frame
-        torque, force = wrench[:3], wrench[3:]
-        moments[side] = np.array([-ANKLE_HEIGHT_M * force[0] - torque[1], torque[0] - ANKLE_HEIGHT_M * force[1]])
-    return moments
 
 
 def _left_load_share(reference) -> float:

@@ -66,6 +66,9 @@ class GaitSwitcher:
     Parameters
     ----------
     robot : Robot
+        The body model the controllers plan with (names, joints and the
+        nominal mass, for example a new :func:`robot.sim.body.build_robot`):
+        never the simulated robot, whose state the controllers do not read.
     gait : str
         The gait the robot starts in (standing in that gait's start pose).
     transition_s : float
@@ -140,7 +143,7 @@ class GaitSwitcher:
         self.controller.set_speed(0.0)
         self.mode, self._next_gait = STOPPING, gait
 
-    def targets(self, time_s: float, tilt_rad=(0.0, 0.0)):
+    def targets(self, time_s: float, sensed):
         """(joint targets [rad], joint rates [rad/s], reference) of the controller in use.
 
         Ends a finished transition (the new gait's walker takes over) and starts one once a stopping walker
@@ -150,8 +153,8 @@ class GaitSwitcher:
         ----------
         time_s : float
             The simulation time [s]; each controller gets it from the time it took over.
-        tilt_rad : tuple of float
-            The torso's measured (pitch, roll) from the IMU [rad].
+        sensed : robot.estimation.state.StateEstimator
+            What the robot senses, for the controller in use and for the takeovers (where the robot stands).
 
         Returns
         -------
@@ -161,12 +164,13 @@ class GaitSwitcher:
         if self.mode == TRANSITION and self.controller.done(time_s - self._start_s):
             self.transitions.append((self._start_s, time_s, self._next_gait))
             self.gait, self._next_gait = self._next_gait, None
-            self.controller = (CrawlWalker.from_robot(self.robot, start_stance=TRANSITION_STANCE, stance=self.crawl_stance)
-                               if self.gait == "quadruped" else BipedWalker.from_robot(self.robot))
+            self.controller = (CrawlWalker.from_robot(self.robot, sensed, start_stance=TRANSITION_STANCE,
+                                                      stance=self.crawl_stance)
+                               if self.gait == "quadruped" else BipedWalker.from_robot(self.robot, sensed))
             self.mode, self._start_s = WALKING, time_s
-        result = self.controller.targets(time_s - self._start_s, tilt_rad)
+        result = self.controller.targets(time_s - self._start_s, sensed)
         if self.mode == STOPPING and result[2].phase == "standing":
-            self.controller = Transition(self.robot, self.robot.skeleton.getPositions(), to=self._next_gait,
+            self.controller = Transition(self.robot, sensed.positions(), to=self._next_gait,
                                          duration_s=self.transition_s)
             self.mode, self._start_s = TRANSITION, time_s
         return result

@@ -43,6 +43,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from robot.estimation.attitude import GRAVITY_MPS2
 from robot.gait.biped import BipedWalker
 from robot.gait.crawl import LIMBS, CrawlStance, limb_normal_forces_n
 from robot.gait.kinematics import (
@@ -54,7 +55,6 @@ from robot.gait.kinematics import (
 )
 from robot.sim.body import ARM_JOINTS, LEG_JOINTS, SIDES, Robot, build_robot
 from robot.sim.sensors import BOTTOM_Z_M
-from robot.sim.world import GRAVITY_MPS2
 
 SOLES, HANDS = ("left_rear", "right_rear"), ("left_front", "right_front")
 #: Trunk key poses in the soles' frame: (pelvis x [m], pelvis z [m], pelvis pitch [rad], lumbar pitch [rad]).
@@ -115,8 +115,10 @@ class Transition:
     Parameters
     ----------
     robot : Robot
+        The body model (names, joints and the nominal mass; not the simulated robot).
     start_positions : array_like
-        The robot's generalised positions now, standing still in the start gait.
+        The robot's generalised positions now, standing still in the start gait, as it estimates them
+        (:meth:`robot.estimation.state.StateEstimator.positions`: encoder angles, attitude and leg odometry).
     to : {"quadruped", "biped"}
     duration_s : float
         Nominal length (Table I's T_trans); a late touch-down lengthens it.
@@ -172,13 +174,22 @@ class Transition:
         return self._index == len(self._segments) - 1 and time_s >= max(
             self.duration_s, self._segment_start_s + self._segments[-1].duration_s)
 
-    def targets(self, time_s: float, tilt_rad=(0.0, 0.0)):
-        """(joint targets [rad], joint rates [rad/s], reference) at ``time_s`` from the transition's start.
+    def targets(self, time_s: float, sensed):
+        """(joint targets [rad], joint rates [rad/s], reference) at ``time_s`` [s] from the transition's start.
 
-        ``tilt_rad`` is not needed: the motion is slow and statically balanced.
+        Parameters
+        ----------
+        time_s, sensed : float, robot.estimation.state.StateEstimator
+            The transition's clock [s], and what the robot senses: the transition reads its limb loads (the tilt
+            is not needed, the motion is slow and statically balanced).
+
+        Returns
+        -------
+        tuple
+            (joint targets [rad], joint rates [rad/s], :class:`TransitionReference`).
         """
         dt_s = time_s - self._previous[0] if self._previous is not None else 0.0
-        self._read_loads(dt_s)
+        self._read_loads(sensed, dt_s)
         self._advance(time_s)
         segment = self._segments[self._index]
         u = (time_s - self._segment_start_s) / segment.duration_s
@@ -427,8 +438,9 @@ class Transition:
             self._hand_landed[limb] = True
 
     # --- sensing and load control -------------------------------------------------------------------
-    def _read_loads(self, dt_s: float) -> None:
-        self._raw_loads_n = limb_normal_forces_n(self.robot)
+    def _read_loads(self, sensed, dt_s: float) -> None:
+        """Low-pass the limb loads ``sensed`` estimates over ``dt_s`` [s]."""
+        self._raw_loads_n = limb_normal_forces_n(sensed)
         blend = min(dt_s / self.force_filter_s, 1.0) if dt_s > 0 else 1.0
         for limb in LIMBS:
             self._loads_n[limb] += blend * (self._raw_loads_n[limb] - self._loads_n[limb])

@@ -1,9 +1,13 @@
-"""What the robot can sense: limb-end wrenches (ZMP), torso posture and rate.
+"""The simulator's true limb-end wrenches (ZMP), torso posture and rate: ground truth, for the log and checks.
 
 The four limb ends sit on weld joints; the wrench such a joint transmits,
 plus the end's own weight, is the ground reaction (quasi-statically), and
 the centre of pressure follows from it (docs/dart_facts.md: a read costs
-about 2 us, these functions 13-24 us per limb).
+about 2 us, these functions 13-24 us per limb). No controller and no
+measurement reads these: they see the sensor hardware
+(:mod:`robot.sim.hardware`) through the state estimator
+(:mod:`robot.estimation`). The constants (``CONTACT_FORCE_N``,
+``BOTTOM_Z_M``) are the robot's, and shared.
 """
 
 from __future__ import annotations
@@ -69,51 +73,6 @@ def measured_zmp(robot: Robot) -> np.ndarray:
     if not forces:
         return np.full(2, np.nan)
     return np.average(points, axis=0, weights=forces)
-
-
-class ZmpFilter:
-    """The ZMP of the limb force sensors, low-passed as a robot reads its force sensors.
-
-    On rigid contacts the load jumps between limbs from one 1 ms step to
-    the next (the contact solver's split of a statically indeterminate
-    load), so the instantaneous ZMP scatters over the support polygon. The
-    filter low-passes the total normal force and its moment (the sum of
-    force x centre of pressure) separately, so its ZMP is the centre of
-    pressure of the time-averaged ground reaction: in a quasi-static gait it
-    converges to the COG's ground projection, whatever the chatter.
-    :meth:`update` it every physics step.
-
-    Parameters
-    ----------
-    time_constant_s : float
-        Of the first-order low-pass; 0.05 s keeps the ZMP's motion within a
-        walking step (0.2 s double support) and averages 50 chattering steps.
-    """
-
-    def __init__(self, time_constant_s: float = 0.05):
-        if not time_constant_s > 0:
-            raise ValueError(f"time_constant_s: must be positive, got {time_constant_s!r}")
-        self.time_constant_s = time_constant_s
-        self._force_n = 0.0
-        self._moment_nm = np.zeros(2)
-
-    def update(self, robot: Robot, dt_s: float) -> None:
-        """Take in the limb loads now, ``dt_s`` after the last update."""
-        force, moment = 0.0, np.zeros(2)
-        for cop, normal in limb_loads(robot).values():
-            if normal >= CONTACT_FORCE_N:
-                force += normal
-                moment += normal * cop[:2]
-        blend = min(dt_s / self.time_constant_s, 1.0)
-        self._force_n += blend * (force - self._force_n)
-        self._moment_nm += blend * (moment - self._moment_nm)
-
-    @property
-    def zmp_m(self) -> np.ndarray:
-        """The filtered ZMP [m] (x, y); NaN while the filtered load is under ``CONTACT_FORCE_N``."""
-        if self._force_n < CONTACT_FORCE_N:
-            return np.full(2, np.nan)
-        return self._moment_nm / self._force_n
 
 
 def torso_tilt_rad(robot: Robot) -> float:

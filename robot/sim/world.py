@@ -92,6 +92,8 @@ class Simulation:
         self._commands = np.zeros(skeleton.getNumDofs())
         self.robot_bodies = _body_names([skeleton])  #: names, for telling contacts apart
         self.terrain_bodies = _body_names(self.terrain)
+        #: called with the time [s] after every physics step: the sensor hardware samples there
+        self.after_step: list = []
 
     @property
     def time_s(self) -> float:
@@ -131,6 +133,8 @@ class Simulation:
                 body = self.robot.skeleton.getBodyNode(push.body)
                 body.addExtForce(np.array(push.force_n), np.zeros(3), False, True)
         self.world.step()
+        for listener in self.after_step:
+            listener(self.time_s)
 
     def contacts(self) -> list[tuple[str, str]]:
         """Body-name pairs in contact after the last step (robot or terrain bodies)."""

@@ -18,7 +18,6 @@ import numpy as np
 
 from robot.gait.crawl.stance import LIMBS, limb_normal_forces_n, rotate_xy
 from robot.gait.kinematics import rotation_z
-from robot.sim.body import Robot
 
 
 def _blend(dt_s: float, time_constant_s: float, at_zero: float) -> float:
@@ -90,9 +89,10 @@ class LoadControl:
         self.weight_n = weight_n
         self.loads_n = dict.fromkeys(LIMBS, 0.0)  #: limb -> the low-passed normal force [N]
 
-    def read(self, robot: Robot, dt_s: float) -> None:
-        """Low-pass the limb force sensors over ``dt_s`` [s] (a first read, dt = 0, takes them as they are)."""
-        measured = limb_normal_forces_n(robot)
+    def read(self, sensed, dt_s: float) -> None:
+        """Low-pass the limb loads ``sensed`` estimates (a :class:`robot.estimation.state.StateEstimator`) over
+        ``dt_s`` [s] (a first read, dt = 0, takes them as they are)."""
+        measured = limb_normal_forces_n(sensed)
         blend = _blend(dt_s, self.filter_s, 1.0)
         for limb in LIMBS:
             self.loads_n[limb] += blend * (measured[limb] - self.loads_n[limb])

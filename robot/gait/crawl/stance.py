@@ -25,7 +25,6 @@ from robot.gait.kinematics import (
 )
 from robot.sim.body import ARM_JOINTS, LEG_JOINTS, SIDES, Robot, build_robot
 from robot.sim.body_spec import FOREARM_LENGTH_M, UPPER_ARM_LENGTH_M
-from robot.sim.sensors import limb_vertical_forces_n
 
 #: The crawl's four limbs: the soles are the rear feet, the hands the front feet. A fixed order, so that sums over
 #: limbs do not depend on the hash seed.
@@ -95,21 +94,22 @@ SPLAYED_STANCE = CrawlStance(pelvis_m=(0.071, 0.33), pelvis_pitch_rad=0.8, lumba
                              hand_x_m=0.42, sole_yaw_rad=1.3)
 
 
-def limb_normal_forces_n(robot: Robot) -> dict[str, float]:
-    """The vertical ground reaction on each crawl limb, as its force sensor reads it.
+def limb_normal_forces_n(sensed) -> dict[str, float]:
+    """The vertical ground reaction on each crawl limb, as the robot estimates it from its force sensors.
 
-    :func:`robot.sim.sensors.limb_vertical_forces_n` under the crawl's limb names.
+    ``sensed.limb_vertical_forces_n()`` under the crawl's limb names.
 
     Parameters
     ----------
-    robot : Robot
+    sensed : robot.estimation.state.StateEstimator
+        What the robot senses.
 
     Returns
     -------
     dict
         Limb name (:data:`LIMBS`) -> force [N].
     """
-    forces = limb_vertical_forces_n(robot)
+    forces = sensed.limb_vertical_forces_n()
     return {limb: forces[end] for limb, end in LIMB_ENDS.items()}
 
 
@@ -310,7 +310,7 @@ class BodyModel:
     trunk of each stance."""
 
     def __init__(self):
-        self.robot = build_robot()
+        self.model = build_robot()
         self._trunks: dict[CrawlStance, np.ndarray] = {}
 
     def stance_trunk(self, stance: CrawlStance) -> np.ndarray:
@@ -323,8 +323,8 @@ class BodyModel:
             Pelvis height [m], pelvis pitch [rad], lumbar pitch [rad], left and right shoulder yaw [rad].
         """
         if stance not in self._trunks:
-            q = stance_positions(self.robot, stance)
-            yaws = [q[self.robot.dof[f"{side}_shoulder_yaw"]] for side in SIDES]
+            q = stance_positions(self.model, stance)
+            yaws = [q[self.model.dof[f"{side}_shoulder_yaw"]] for side in SIDES]
             self._trunks[stance] = np.array([stance.pelvis_m[1], stance.pelvis_pitch_rad, stance.lumbar_pitch_rad,
                                              *yaws])
         return self._trunks[stance]
@@ -337,5 +337,5 @@ class BodyModel:
         moves less than the pelvis (about 0.7 of a sideways sway): a fixed
         offset would leave the real COG centimetres short of the plan.
         """
-        self.robot.skeleton.setPositions(_generalised_positions(self.robot, targets, pelvis_m, pitch_rad, heading_rad))
-        return self.robot.skeleton.getCOM() - pelvis_m
+        self.model.skeleton.setPositions(_generalised_positions(self.model, targets, pelvis_m, pitch_rad, heading_rad))
+        return self.model.skeleton.getCOM() - pelvis_m

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from robot.estimation.attitude import GRAVITY_MPS2
 from robot.gait.crawl.controllers import (
     AttitudeControl,
     GroundFollower,
@@ -49,8 +50,6 @@ from robot.gait.crawl.stance import (
 )
 from robot.gait.kinematics import rotation_z
 from robot.sim.body import SIDES, Robot
-from robot.sim.sensors import BOTTOM_Z_M, torso_heading_rad, torso_side_roll_rad
-from robot.sim.world import GRAVITY_MPS2
 
 
 @dataclass(frozen=True)
@@ -242,16 +241,19 @@ class CrawlWalker:
         self._start_shift(0.0)
 
     @classmethod
-    def from_robot(cls, robot: Robot, **kwargs) -> CrawlWalker:
-        """A walker that starts where the robot stands: for taking over from a transition, without a jump.
+    def from_robot(cls, robot: Robot, sensed, **kwargs) -> CrawlWalker:
+        """A walker that starts where the robot senses it stands: for taking over from a transition, without a jump.
 
-        Its ``origin_m`` is the middle of the robot's two soles now, at
-        their bottom's height, and its ``heading_rad`` the soles' (the mean
-        of their forward axes).
+        Its ``origin_m`` is the middle of the two soles' bottoms as the
+        estimate has them now, and its ``heading_rad`` the soles' (the mean
+        of their forward axes), in the estimate's odometry frame.
 
         Parameters
         ----------
         robot : Robot
+            The body model (names and joints; not the simulated robot).
+        sensed : robot.estimation.state.StateEstimator
+            What the robot senses.
         **kwargs
             The other parameters of :class:`CrawlWalker`.
 
@@ -259,11 +261,11 @@ class CrawlWalker:
         -------
         CrawlWalker
         """
-        transforms = [sole.getWorldTransform() for sole in robot.soles.values()]
-        bottoms = [t.multiply([0.0, 0.0, BOTTOM_Z_M["sole"]]) for t in transforms]
-        forward = sum(t.rotation()[:, 0] for t in transforms)
-        return cls(robot, origin_m=np.mean(bottoms, axis=0), heading_rad=float(np.arctan2(forward[1], forward[0])),
-                   **kwargs)
+        bottoms, rotations = sensed.limb_bottoms_m(), sensed.limb_rotations()
+        soles = [f"{side}_sole" for side in SIDES]
+        forward = sum(rotations[sole][:, 0] for sole in soles)
+        return cls(robot, origin_m=np.mean([bottoms[sole] for sole in soles], axis=0),
+                   heading_rad=float(np.arctan2(forward[1], forward[0])), **kwargs)
 
     # --- interface -----------------------------------------------------------------------------
     @staticmethod
@@ -331,17 +333,17 @@ class CrawlWalker:
         control sees it."""
         return dict(self.loads.loads_n)
 
-    def targets(self, time_s: float, tilt_rad=(0.0, 0.0)):
+    def targets(self, time_s: float, sensed):
         """Servo targets at ``time_s``: sense, advance the phase, plan, correct the limb heights, solve the body.
 
         Parameters
         ----------
         time_s : float
             The walker's clock [s], from its start.
-        tilt_rad : tuple of float
-            The torso's measured (pitch, roll) from the IMU [rad]; the
-            attitude control takes the pitch from it and the roll from
-            :func:`~robot.sim.sensors.torso_side_roll_rad`, which a turn of the body does not fake.
+        sensed : robot.estimation.state.StateEstimator
+            What the robot senses: the limb loads, the heading, and the
+            torso's pitch (of its up axis) and side roll (of its left axis,
+            which a turn of the body does not fake) for the attitude control.
 
         Returns
         -------
@@ -349,8 +351,8 @@ class CrawlWalker:
             (joint targets [rad], joint rates [rad/s], :class:`CrawlReference`).
         """
         dt_s = time_s - self._previous[0] if self._previous is not None else 0.0
-        self.loads.read(self.robot, dt_s)
-        self.heading.measure(torso_heading_rad(self.robot), dt_s)
+        self.loads.read(sensed, dt_s)
+        self.heading.measure(sensed.heading_rad, dt_s)
         self._advance(time_s)
         u = (time_s - self._phase_start_s) / self._phase_duration_s
         phase = STANDING if self._standing else CYCLE[self._phase]
@@ -369,8 +371,8 @@ class CrawlWalker:
         if dt_s > 0:
             if len(stance) == 4:
                 self.loads.control(self._ends, dt_s, unload, min(u / UNLOAD, 1.0) if unload else 0.0)
-            self.attitude.control(self._ends, stance, self._heading_rad, tilt_rad[0] - torso_tilt,
-                                  torso_side_roll_rad(self.robot), dt_s)
+            self.attitude.control(self._ends, stance, self._heading_rad, sensed.tilt_rad[0] - torso_tilt,
+                                  sensed.side_roll_rad, dt_s)
         self._follow_ground(dt_s)
         pelvis = np.array([*(cog_xy - self._cog_offset_m[:2]), self.ground.ground_z_m + pelvis_height_m])
         targets = whole_body_targets(self.robot, pelvis, pitch, lumbar_pitch, self._ends,
