@@ -172,6 +172,8 @@ class Simulation:
                             self.robot.pad_damping_n_s_per_m, SPRING_RETURN_S)
         self.tiles = [(springs, np.zeros(springs.skeleton.getNumDofs()))
                       for springs in map(tile_springs, self.terrain) if springs is not None]
+        #: called with the time [s] after every physics step: the sensor hardware samples there
+        self.after_step: list = []
 
     @property
     def time_s(self) -> float:
@@ -232,6 +234,8 @@ class Simulation:
                 body = self.robot.skeleton.getBodyNode(push.body)
                 body.addExtForce(np.array(push.force_n), np.zeros(3), False, True)
         self.world.step()
+        for listener in self.after_step:
+            listener(self.time_s)
 
     def contacts(self) -> list[tuple[str, str]]:
         """Body-name pairs in contact after the last step (robot or terrain bodies).
