@@ -10,10 +10,13 @@ import numpy as np
 import pytest
 
 from robot.episode.observe import attach_sensing
+from robot.episode.policy import SpeedSchedule
+from robot.episode.runner import EpisodeConfig, _Run
 from robot.estimation.attitude import AttitudeFilter
 from robot.estimation.state import StateEstimator
 from robot.gait.biped import BipedWalker
 from robot.sim.body import build_robot, standing_positions
+from robot.sim.course import load_course
 from robot.sim.hardware import SensorHardware, SensorSpec
 from robot.sim.sensors import BOTTOM_Z_M, torso_pitch_roll_rad
 from robot.sim.terrain import Flat, Terrain, build_skeleton
@@ -111,45 +114,49 @@ def test_the_same_seed_gives_the_same_readings():
 
 
 def imu_samples(rotations, rates_rad_s, spec, rng):
-    """Gyro and accelerometer readings of a body at rest in translation, turning through ``rotations``."""
+    """Gyro and accelerometer readings (n x 3 each) of a body at rest in translation turning through ``rotations``
+    (n x 3 x 3) at ``rates_rad_s`` (n x 3, body frame), and the gyro's bias."""
     bias = rng.normal(0.0, spec.gyro_bias_initial_rad_s, 3)
-    gyro_std = spec.gyro_noise_density_rad_s_sqrt_hz / math.sqrt(DT_S)
-    accel_std = spec.accel_noise_density_mps2_sqrt_hz / math.sqrt(DT_S)
-    for rotation, rate in zip(rotations, rates_rad_s):
-        yield (rate + bias + rng.normal(0.0, gyro_std, 3),
-               rotation.T @ [0.0, 0.0, GRAVITY_MPS2] + rng.normal(0.0, accel_std, 3)), bias
-
-
-def rotation_x(angle):
-    c, s = math.cos(angle), math.sin(angle)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+    gyro = rates_rad_s + bias + rng.normal(0.0, spec.gyro_noise_density_rad_s_sqrt_hz / math.sqrt(DT_S),
+                                           rates_rad_s.shape)
+    accel = (rotations[:, 2, :] * GRAVITY_MPS2
+             + rng.normal(0.0, spec.accel_noise_density_mps2_sqrt_hz / math.sqrt(DT_S), rates_rad_s.shape))
+    return gyro, accel, bias
 
 
 def test_the_attitude_follows_a_body_rocked_at_a_known_rate_and_learns_the_gyro_bias():
-    # rocked about its x axis, 0.2 rad at 1 Hz, for 60 s: the gyro integrates it, the accelerometer holds the tilt
+    # rocked about its x axis, 0.2 rad at 1 Hz, for 240 s: the gyro integrates it, the accelerometer holds the tilt
     rng = np.random.default_rng(5)
-    times = np.arange(1, 60001) * DT_S
+    times = np.arange(1, 240001) * DT_S
     angles = 0.2 * np.sin(2 * math.pi * times)
-    rates = [np.array([0.4 * math.pi * math.cos(2 * math.pi * t), 0.0, 0.0]) for t in times]
-    rotations = [rotation_x(a) for a in angles]
+    rates = np.zeros((len(times), 3))
+    rates[:, 0] = 0.4 * math.pi * np.cos(2 * math.pi * times)
+    c, s = np.cos(angles), np.sin(angles)
+    rotations = np.zeros((len(times), 3, 3))
+    rotations[:, 0, 0] = 1.0
+    rotations[:, 1, 1], rotations[:, 1, 2], rotations[:, 2, 1], rotations[:, 2, 2] = c, -s, s, c
+    gyro, accel, bias = imu_samples(rotations, rates, SensorSpec(), rng)
     attitude = AttitudeFilter()
-    errors = []
-    for (gyro, accel), bias in imu_samples(rotations, rates, SensorSpec(), rng):
-        attitude.update(gyro, accel, DT_S)
-        errors.append(np.arccos(np.clip(attitude.rotation[:, 2] @ rotations[len(errors)][:, 2], -1, 1)))
-    errors = np.array(errors)
-    assert np.sqrt(np.mean(errors[30000:] ** 2)) < 0.002  # rad, once the bias is learnt
+    ups = np.zeros((len(times), 3))
+    for k in range(len(times)):
+        attitude.update(gyro[k], accel[k], DT_S)
+        if k >= 180000:
+            ups[k] = attitude.rotation[2]  # the vertical in the body frame: the tilt, whatever the heading
+    # (the heading drifts with the vertical bias, 0.05 rad over the run: the world-frame up axes part by 0.2 x that)
+    errors = np.arccos(np.clip(np.einsum("ij,ij->i", ups[180000:], rotations[180000:, 2, :]), -1.0, 1.0))
+    assert np.sqrt(np.mean(errors**2)) < 0.001  # rad, once the bias is learnt (it settles in about 8 / kp = 80 s)
     # the bias across gravity is observable and learnt; along gravity it is not, and the heading drifts with it
-    np.testing.assert_allclose(attitude.bias_rad_s[:2], bias[:2], atol=1.5e-4)
+    np.testing.assert_allclose(attitude.bias_rad_s[:2], bias[:2], atol=1e-4)
 
 
 def test_without_a_magnetometer_the_heading_drifts_with_the_vertical_gyro_bias():
     rng = np.random.default_rng(6)
     spec = dataclasses.replace(SensorSpec(), gyro_bias_initial_rad_s=0.002)
-    attitude = AttitudeFilter()
     n = 20000
-    for (gyro, accel), bias in imu_samples([np.eye(3)] * n, [np.zeros(3)] * n, spec, rng):
-        attitude.update(gyro, accel, DT_S)
+    gyro, accel, bias = imu_samples(np.tile(np.eye(3), (n, 1, 1)), np.zeros((n, 3)), spec, rng)
+    attitude = AttitudeFilter()
+    for k in range(n):
+        attitude.update(gyro[k], accel[k], DT_S)
     # within the gyro's angle random walk over 20 s (0.014 deg/s/sqrt(Hz): 1.1 mrad rms), three times over
     assert attitude.heading_rad == pytest.approx(bias[2] * n * DT_S, abs=0.0035)
     assert abs(attitude.heading_rad) > 0.01
@@ -229,3 +236,12 @@ def test_no_controller_imports_the_truth(path):
         elif isinstance(node, ast.Import):
             breaking += [a.name for a in node.names if a.name in TRUTH_MODULES]
     assert not breaking, breaking
+
+
+def test_an_episode_gives_the_controllers_a_body_model_of_their_own():
+    run = _Run(EpisodeConfig(course="flat", duration_s=0.1), load_course("flat"), SpeedSchedule("biped", 0.08))
+    simulated = run.sim.robot
+    assert run.motion.robot is not simulated and run.motion.controller.robot is not simulated
+    assert run.senses.estimator.model is not simulated
+    run.control()  # the walker's first targets, from the estimate
+    assert np.isfinite(run.targets).all()

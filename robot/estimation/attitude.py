@@ -21,12 +21,17 @@ controllers. This one is 50 lines of float arithmetic (about 5 us a
 sample). ``filterpy`` is a Kalman-filter toolkit whose attitude model one
 would have to write oneself.
 
-The gains: with a cut-off of ``kp / (2 pi)`` (0.08 Hz at the default
-0.5 /s) the gyro carries the tilt through walking steps (0.4-0.8 s) and the
-accelerometer corrects its slow drift; the body's own sway (0.5-1 m/s^2,
-which leans the apparent vertical by up to 0.1 rad) is averaged but not
-removed (docs/simulation.md, *State estimation*, has the errors measured
-at 0.2, 0.5 and 1 /s). ``ki = kp^2 / 4`` damps the bias loop critically.
+The gains: with a cut-off of ``kp / (2 pi)`` (0.016 Hz at the default
+0.1 /s) the gyro carries the tilt through walking steps (0.4-1 s) and the
+accelerometer only corrects its slow drift; the body's own sway
+(0.5-1 m/s^2, which leans the apparent vertical by up to 0.1 rad) is
+averaged out. Measured on flat ground at 0.08 m/s (seeds 0-2, 10 s): at
+kp = 0.5 /s the estimated tilt erred by 0.008-0.019 rad rms, following the
+sway, and the biped fell in all three seeds; at 0.1 /s the error was
+0.001-0.004 rad and it walked in all three (at 0.05 /s alike).
+``ki = kp^2 / 4`` damps the bias loop critically; it settles within about
+``8 / kp``, 80 s, and until then a start bias b tilts the estimate by
+b / kp (0.05 deg/s: 0.009 rad at worst).
 """
 
 from __future__ import annotations
@@ -78,7 +83,7 @@ class AttitudeFilter:
         pitched 1.25 rad that sideways error turned the heading by 0.1 rad.
     """
 
-    def __init__(self, proportional_gain_1_s: float = 0.5, integral_gain_1_s2: float = 0.06,
+    def __init__(self, proportional_gain_1_s: float = 0.1, integral_gain_1_s2: float = 0.0025,
                  initial_rotation=None):
         self.proportional_gain_1_s = proportional_gain_1_s
         self.integral_gain_1_s2 = integral_gain_1_s2

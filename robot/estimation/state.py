@@ -70,13 +70,31 @@ class StateEstimator:
         self._posed = False
         self._pelvis_m = start[3:6].copy()  # in the odometry frame
         self._anchors: dict[int, np.ndarray] = {}  # limb end in contact -> where its bottom stands
+        self._wrench_sum = np.zeros((len(LIMB_ENDS), 6))  # of the force/torque readings since the last pose
+        self._wrench_count = 0
         self._contact_n = [0.0] * len(LIMB_ENDS)  # low-passed normal forces, for the contacts of the odometry
         self._odometry_s: float | None = None
 
     def on_reading(self, reading) -> None:
-        """Take a sensor reading (a :class:`robot.sim.hardware.SensorReading`) as it arrives."""
+        """Take a sensor reading as it arrives.
+
+        The gyro and accelerometer go to the attitude filter at once; the
+        force/torque readings are averaged until the next pose (see
+        :meth:`_wrench_loads`).
+
+        Parameters
+        ----------
+        reading : robot.sim.hardware.SensorReading
+            Its time, gyro, accelerometer, wrenches and joint angles.
+        """
         if self.reading is not None and reading.time_s > self.reading.time_s:
             self.attitude.update(reading.gyro_rad_s, reading.accel_mps2, reading.time_s - self.reading.time_s)
+        if self._posed or self._wrench_count == 0:
+            self._wrench_sum[:] = 0.0
+            self._wrench_count = 0
+        for row, name in zip(self._wrench_sum, LIMB_ENDS):
+            row += reading.wrenches[name]
+        self._wrench_count += 1
         self.reading = reading
         self._posed = False
 
@@ -124,22 +142,32 @@ class StateEstimator:
         self.model.skeleton.setPositions(self._q)  # the pelvis at the origin, unturned: all below is in its frame
         pelvis_rotation = self.attitude.rotation @ self.model.torso.getWorldTransform().rotation().T
         self._pelvis_rotation = pelvis_rotation
-        transforms = [model_end.getWorldTransform() for model_end in self._model_ends]
-        self._end_rotations = [pelvis_rotation @ t.rotation() for t in transforms]
-        relative = [pelvis_rotation @ t.multiply(b) for t, b in zip(transforms, self._bottoms_m)]
-        self._end_origins = [pelvis_rotation @ t.translation() for t in transforms]
+        transforms = [model_end.getWorldTransform().matrix() for model_end in self._model_ends]
+        self._end_rotations = [pelvis_rotation @ t[:3, :3] for t in transforms]
+        self._end_origins = [pelvis_rotation @ t[:3, 3] for t in transforms]
+        relative = [origin + rotation @ b for origin, rotation, b in zip(self._end_origins, self._end_rotations,
+                                                                        self._bottoms_m)]
         self._cog_relative_m = pelvis_rotation @ self.model.skeleton.getCOM()
-        self._head_relative = self.model.head.getWorldTransform().matrix()
         self._wrench_loads()
         self._odometry(relative)
         self._posed = True
         self._loads = self._centres_of_pressure()
 
     def _wrench_loads(self) -> None:
-        """Each limb end's force with its own weight taken out, in its frame, and its vertical force."""
+        """Each limb end's force with its own weight taken out, in its frame, and its vertical force.
+
+        From the mean of the force/torque readings since the last pose: on
+        rigid contacts the solver moves a statically indeterminate load
+        between limbs from one 1 ms step to the next, in step with the 2 ms
+        controller; sampled once per period, that chatter aliases into a
+        steady bias whose sign depends on the latency's parity (with 3 ms,
+        the crawl read its left sole unloaded, shifted its weight off it and
+        rolled over). The mean over the period is the anti-aliasing filter
+        a strain-gauge amplifier has before its converter.
+        """
         self._forces_n, self._torques_nm, self._vertical_n = [], [], []
-        for name, rotation, weight in zip(LIMB_ENDS, self._end_rotations, self._weights_n):
-            wrench = self.reading.wrenches[name]
+        self._wrenches = self._wrench_sum / max(self._wrench_count, 1)
+        for wrench, rotation, weight in zip(self._wrenches, self._end_rotations, self._weights_n):
             force = wrench[3:] + rotation[2] * weight  # + R^T (0, 0, m g): the end's weight hangs on the sensor
             self._forces_n.append(force)
             self._torques_nm.append(wrench[:3])
@@ -179,26 +207,51 @@ class StateEstimator:
         return self._pelvis_m + self._cog_relative_m
 
     def limb_bottoms_m(self) -> dict[str, np.ndarray]:
-        """Limb end (``left_sole``, ..., ``right_hand``) -> the centre of its bottom face, odometry frame [m]."""
+        """Where the limb ends stand.
+
+        Returns
+        -------
+        dict
+            Limb end (``left_sole``, ..., ``right_hand``) -> the centre of its bottom face, odometry frame [m].
+        """
         self._pose()
         return {name: self._pelvis_m + r for name, r in zip(LIMB_ENDS, self._relative_bottoms_m)}
 
     def limb_rotations(self) -> dict[str, np.ndarray]:
-        """Limb end -> its world (odometry frame) from end rotation (3 x 3)."""
+        """How the limb ends are turned.
+
+        Returns
+        -------
+        dict
+            Limb end -> its world (odometry frame) from end rotation (3 x 3).
+        """
         self._pose()
         return dict(zip(LIMB_ENDS, self._end_rotations))
 
     def head_pose(self) -> np.ndarray:
-        """The head's (the laser's) pose in the odometry frame, 4 x 4 world from head."""
+        """The head's (the laser's) pose.
+
+        Returns
+        -------
+        numpy.ndarray
+            4 x 4, odometry frame from head.
+        """
         self._pose()
+        head = self.model.head.getWorldTransform().matrix()  # the model stays posed in the last reading
         pose = np.eye(4)
-        pose[:3, :3] = self._pelvis_rotation @ self._head_relative[:3, :3]
-        pose[:3, 3] = self._pelvis_m + self._pelvis_rotation @ self._head_relative[:3, 3]
+        pose[:3, :3] = self._pelvis_rotation @ head[:3, :3]
+        pose[:3, 3] = self._pelvis_m + self._pelvis_rotation @ head[:3, 3]
         return pose
 
     def positions(self) -> np.ndarray:
-        """The estimated generalised positions in the model's layout: the pelvis free joint (rotation vector, then
-        position, odometry frame), then the encoder angles."""
+        """The estimated generalised positions, for a controller that starts from the pose the robot stands in.
+
+        Returns
+        -------
+        numpy.ndarray
+            In the model's layout: the pelvis free joint (rotation vector, then position, odometry frame), then
+            the encoder angles [rad, m].
+        """
         self._pose()
         q = self._q.copy()
         q[:3] = Rotation.from_matrix(self._pelvis_rotation).as_rotvec()
@@ -207,9 +260,13 @@ class StateEstimator:
 
     # --- the limb loads --------------------------------------------------------------------------------
     def limb_loads(self) -> dict[str, tuple[np.ndarray, float]]:
-        """Limb end -> (centre of pressure on its bottom face, odometry frame [m]; normal force [N]).
+        """The force sensors' loads: normal force and centre of pressure per limb end.
 
-        The centre of pressure is NaN while the end carries less than ``CONTACT_FORCE_N``.
+        Returns
+        -------
+        dict
+            Limb end -> (centre of pressure on its bottom face, odometry frame [m], NaN while the end carries
+            less than ``CONTACT_FORCE_N``; normal force [N]).
         """
         self._pose()
         return dict(self._loads)
@@ -229,23 +286,40 @@ class StateEstimator:
         return loads
 
     def limb_vertical_forces_n(self) -> dict[str, float]:
-        """Limb end -> the vertical ground reaction [N] (its share of the weight, whatever its angle to the ground)."""
+        """The vertical ground reactions: each limb's share of the weight, whatever its angle to the ground.
+
+        Returns
+        -------
+        dict
+            Limb end -> force [N], at least 0.
+        """
         self._pose()
         return dict(zip(LIMB_ENDS, self._vertical_n))
 
     def sole_normal_forces_n(self) -> dict[str, float]:
-        """Side -> the sole's normal force [N], at least 0."""
+        """The soles' normal forces.
+
+        Returns
+        -------
+        dict
+            Side -> force [N], at least 0.
+        """
         self._pose()
         return {side: max(float(self._forces_n[i][2]), 0.0) for i, side in enumerate(SIDES)}
 
     def sole_pressure_moments_nm(self) -> dict[str, np.ndarray]:
-        """Side -> the sole sensor's normal force times the centre of pressure's (x, y) offset from the sole's
-        bottom centre, in the sole frame [N m]; unlike the centre of pressure it goes to zero with the load."""
+        """The soles' pressure moments: unlike the centre of pressure they go to zero with the load.
+
+        Returns
+        -------
+        dict
+            Side -> the sole sensor's normal force times the centre of pressure's (x, y) offset from the sole's
+            bottom centre, in the sole frame [N m].
+        """
         self._pose()
         z = -BOTTOM_Z_M["sole"]
         moments = {}
         for i, side in enumerate(SIDES):
-            wrench = self.reading.wrenches[LIMB_ENDS[i]]
-            torque, force = wrench[:3], wrench[3:]
+            torque, force = self._wrenches[i][:3], self._wrenches[i][3:]
             moments[side] = np.array([-z * force[0] - torque[1], torque[0] - z * force[1]])
         return moments

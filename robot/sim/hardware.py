@@ -102,7 +102,12 @@ class SensorSpec:
 
     @classmethod
     def ideal(cls) -> SensorSpec:
-        """Sensors with no noise, bias, quantisation step worth mentioning (24 bits) or latency: for checks."""
+        """Sensors with no noise, bias, quantisation step worth mentioning (24 bits) or latency: for checks.
+
+        Returns
+        -------
+        SensorSpec
+        """
         return cls(gyro_noise_density_rad_s_sqrt_hz=0.0, gyro_bias_initial_rad_s=0.0, gyro_bias_walk_rad_s_sqrt_s=0.0,
                    accel_noise_density_mps2_sqrt_hz=0.0, accel_bias_mps2=0.0, force_noise_n=0.0, torque_noise_nm=0.0,
                    encoder_bits=24, encoder_noise_counts=0.0, latency_s=0.0)
@@ -160,6 +165,8 @@ class SensorHardware:
         self._robot = robot
         self._rng = rng if rng is not None else np.random.default_rng(0)
         self._ends = list(robot.limb_ends().items())
+        self._names = [name for name, _ in self._ends]
+        self._welds = [body.getParentJoint() for _, body in self._ends]  # the force/torque sensors
         self._actuated = np.array(sorted(robot.dof.values()))
         self.gyro_bias_rad_s = self._rng.normal(0.0, spec.gyro_bias_initial_rad_s, 3)  #: the true bias now
         self.accel_bias_mps2 = self._rng.normal(0.0, spec.accel_bias_mps2, 3)  #: the true bias
@@ -181,12 +188,28 @@ class SensorHardware:
         return round(self.spec.latency_s / self.time_step_s)
 
     def subscribe(self, listener) -> None:
-        """Call ``listener(reading)`` with every reading as it arrives (the one ``latency_s`` old)."""
+        """Call ``listener(reading)`` with every reading as it arrives (the one ``latency_s`` old).
+
+        Parameters
+        ----------
+        listener : callable
+            Takes a :class:`SensorReading` (a state estimator's ``on_reading``).
+        """
         self._listeners.append(listener)
 
     def sample(self, time_s: float) -> SensorReading:
-        """Sample every sensor at ``time_s`` [s] (after a physics step); return, and hand to the listeners, the
-        reading that arrives now: the one sampled ``latency_s`` ago (the oldest there is, at the start)."""
+        """Sample every sensor at ``time_s`` (after a physics step); hand on the reading that arrives now.
+
+        Parameters
+        ----------
+        time_s : float
+            The simulation time [s].
+
+        Returns
+        -------
+        SensorReading
+            The one sampled ``latency_s`` ago (the oldest there is, at the start), also given to the listeners.
+        """
         spec, rng = self.spec, self._rng
         noise = self._scale * rng.standard_normal(self._scale.size)
         torso = self._robot.torso
@@ -197,11 +220,12 @@ class SensorHardware:
         self.gyro_bias_rad_s = self.gyro_bias_rad_s + self._walk_rad_s * rng.standard_normal(3)
         gyro = rotation.T @ torso.getAngularVelocity() + self.gyro_bias_rad_s + noise[:3]
         accel = rotation.T @ (acceleration + [0.0, 0.0, GRAVITY_MPS2]) + self.accel_bias_mps2 + noise[3:6]
-        wrenches = {name: body.getParentJoint().getWrenchToChildBodyNode() + noise[6 + 6 * i: 12 + 6 * i]
-                    for i, (name, body) in enumerate(self._ends)}
-        angles = self._robot.skeleton.getPositions()[self._actuated] + noise[6 + 6 * len(self._ends):]
+        ends = 6 + 6 * len(self._welds)
+        wrenches = np.array([weld.getWrenchToChildBodyNode() for weld in self._welds]) + noise[6:ends].reshape(-1, 6)
+        angles = self._robot.skeleton.getPositions()[self._actuated] + noise[ends:]
         step = spec.encoder_step_rad
-        self._buffer.append(SensorReading(float(time_s), gyro, accel, wrenches, np.round(angles / step) * step))
+        self._buffer.append(SensorReading(float(time_s), gyro, accel, dict(zip(self._names, wrenches)),
+                                          np.round(angles / step) * step))
         reading = self._buffer[0]
         for listener in self._listeners:
             listener(reading)
