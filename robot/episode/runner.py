@@ -215,9 +215,9 @@ def run_episode(config: EpisodeConfig, policy=None, progress: bool = False) -> E
     for k in range(every.episode):
         if k % every.controller == 0:
             run.control()  # the walker's targets, and the decide step at a decision point
-        run.sim.step(run.targets, run.rates)  # the sensor hardware samples after it, the estimator takes the reading
-        if k % every.zmp == 0:
+        if k % every.zmp == 0:  # on the estimate the walker has just read: no second pose of the body model
             run.senses.filter_zmp(2 * config.controller_period_s)
+        run.sim.step(run.targets, run.rates)  # the sensor hardware samples after it, the estimator takes the reading
         if k % every.control:
             continue
         bar.update(config.control_period_s)

@@ -52,10 +52,12 @@ class StateEstimator:
         The nominal body model to pose (a new :func:`~robot.sim.body.build_robot` by default); not a simulated one.
     contact_filter_s : float
         Low-pass time constant [s] of the normal forces that tell the leg odometry which limb ends stand.
+    wrench_samples : int
+        How many of the last force/torque readings are averaged: 2, one 2 ms controller period of 1 ms samples.
     """
 
     def __init__(self, start_positions, attitude: AttitudeFilter | None = None, model: Robot | None = None,
-                 contact_filter_s: float = 0.02):
+                 contact_filter_s: float = 0.02, wrench_samples: int = 2):
         self.contact_filter_s = contact_filter_s
         self.model = model or build_robot()
         start = np.asarray(start_positions, dtype=float)
@@ -70,7 +72,7 @@ class StateEstimator:
         self._posed = False
         self._pelvis_m = start[3:6].copy()  # in the odometry frame
         self._anchors: dict[int, np.ndarray] = {}  # limb end in contact -> where its bottom stands
-        self._wrench_sum = np.zeros((len(LIMB_ENDS), 6))  # of the force/torque readings since the last pose
+        self._wrench_window = np.zeros((wrench_samples, len(LIMB_ENDS), 6))  # the last force/torque readings
         self._wrench_count = 0
         self._contact_n = [0.0] * len(LIMB_ENDS)  # low-passed normal forces, for the contacts of the odometry
         self._odometry_s: float | None = None
@@ -79,8 +81,8 @@ class StateEstimator:
         """Take a sensor reading as it arrives.
 
         The gyro and accelerometer go to the attitude filter at once; the
-        force/torque readings are averaged until the next pose (see
-        :meth:`_wrench_loads`).
+        force/torque readings go into a moving average over the last
+        ``wrench_samples`` (see :meth:`_wrench_loads`).
 
         Parameters
         ----------
@@ -89,11 +91,8 @@ class StateEstimator:
         """
         if self.reading is not None and reading.time_s > self.reading.time_s:
             self.attitude.update(reading.gyro_rad_s, reading.accel_mps2, reading.time_s - self.reading.time_s)
-        if self._posed or self._wrench_count == 0:
-            self._wrench_sum[:] = 0.0
-            self._wrench_count = 0
-        for row, name in zip(self._wrench_sum, LIMB_ENDS):
-            row += reading.wrenches[name]
+        self._wrench_window[self._wrench_count % len(self._wrench_window)] = [reading.wrenches[name]
+                                                                               for name in LIMB_ENDS]
         self._wrench_count += 1
         self.reading = reading
         self._posed = False
@@ -156,17 +155,18 @@ class StateEstimator:
     def _wrench_loads(self) -> None:
         """Each limb end's force with its own weight taken out, in its frame, and its vertical force.
 
-        From the mean of the force/torque readings since the last pose: on
-        rigid contacts the solver moves a statically indeterminate load
+        From the mean of the last ``wrench_samples`` force/torque readings:
+        on rigid contacts the solver moves a statically indeterminate load
         between limbs from one 1 ms step to the next, in step with the 2 ms
         controller; sampled once per period, that chatter aliases into a
         steady bias whose sign depends on the latency's parity (with 3 ms,
         the crawl read its left sole unloaded, shifted its weight off it and
-        rolled over). The mean over the period is the anti-aliasing filter
-        a strain-gauge amplifier has before its converter.
+        rolled over). The moving mean over a period is the anti-aliasing
+        filter a strain-gauge amplifier has before its converter; a moving
+        one, so that it does not depend on when the estimate is asked for.
         """
         self._forces_n, self._torques_nm, self._vertical_n = [], [], []
-        self._wrenches = self._wrench_sum / max(self._wrench_count, 1)
+        self._wrenches = self._wrench_window[:max(min(self._wrench_count, len(self._wrench_window)), 1)].mean(axis=0)
         for wrench, rotation, weight in zip(self._wrenches, self._end_rotations, self._weights_n):
             force = wrench[3:] + rotation[2] * weight  # + R^T (0, 0, m g): the end's weight hangs on the sensor
             self._forces_n.append(force)
