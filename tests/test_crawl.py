@@ -17,6 +17,8 @@ from robot.gait.crawl import (
     limb_normal_forces_n,
     stance_positions,
 )
+from robot.gait.crawl.controllers import LoadControl
+from robot.gait.crawl.phases import lifted, lowered, rise_acceleration
 from robot.gait.kinematics import (
     arm_forward_kinematics,
     arm_inverse_kinematics,
@@ -164,6 +166,29 @@ def test_from_robot_takes_the_origin_where_the_soles_stand():
     sim.robot.skeleton.setPositions(start)
     _, sensed = attach_sensing(sim, start, SensorSpec.ideal())  # 24-bit encoders: the pose to a micrometre
     assert np.allclose(CrawlWalker.from_robot(build_robot(), sensed).origin_m, [0.3, 0.1, 0.02], atol=1e-5)
+
+
+def test_the_planned_rise_acceleration_is_the_second_derivative_of_the_rise():
+    du = 1e-4
+    for u in np.linspace(0.2, 1.05, 35):
+        rise = [lifted(v) - lowered(v) for v in (u - du, u, u + du)]
+        assert rise_acceleration(u) == pytest.approx((rise[0] - 2 * rise[1] + rise[2]) / du**2, abs=0.5)
+
+
+class _Loads:
+    """A state estimate that reads the same vertical force on every limb end."""
+
+    def __init__(self, force_n):
+        self.force_n = force_n
+
+    def limb_vertical_forces_n(self):
+        return dict.fromkeys(("left_sole", "right_sole", "left_hand", "right_hand"), self.force_n)
+
+
+def test_the_load_control_takes_a_lowering_limb_ends_inertia_out_of_its_reading():
+    loads = LoadControl(5e-5, 0.02, 235.0)
+    loads.read(_Loads(30.0), 0.0, {"left_rear": 30.0, "left_front": 40.0})
+    assert loads.loads_n == {"left_rear": 0.0, "left_front": 0.0, "right_rear": 30.0, "right_front": 30.0}
 
 
 def test_decision_points_come_every_half_stride():

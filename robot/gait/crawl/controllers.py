@@ -89,10 +89,24 @@ class LoadControl:
         self.weight_n = weight_n
         self.loads_n = dict.fromkeys(LIMBS, 0.0)  #: limb -> the low-passed normal force [N]
 
-    def read(self, sensed, dt_s: float) -> None:
-        """Low-pass the limb loads ``sensed`` estimates (a :class:`robot.estimation.state.StateEstimator`) over
-        ``dt_s`` [s] (a first read, dt = 0, takes them as they are)."""
+    def read(self, sensed, dt_s: float, inertial_n: dict[str, float] | None = None) -> None:
+        """Low-pass the limb loads ``sensed`` estimates over ``dt_s`` [s] (a first read, dt = 0, takes them as
+        they are).
+
+        Parameters
+        ----------
+        sensed : robot.estimation.state.StateEstimator
+            What the robot senses.
+        dt_s : float
+            The time since the last read [s].
+        inertial_n : dict, optional
+            Limb -> the force [N] its sensor reads from accelerating its limb end downward, taken out before
+            the low-pass: a sensor reads the mass below it times the end's downward acceleration as load, and
+            a limb lowering at the fast crawl's 6 g read 30 N in the air (docs/simulation.md).
+        """
         measured = limb_normal_forces_n(sensed)
+        for limb, force_n in (inertial_n or {}).items():
+            measured[limb] = max(measured[limb] - force_n, 0.0)
         blend = _blend(dt_s, self.filter_s, 1.0)
         for limb in LIMBS:
             self.loads_n[limb] += blend * (measured[limb] - self.loads_n[limb])
@@ -294,7 +308,10 @@ class TouchDown:
     ``touch_force_n`` (the filtered load: a lifting sole whose leg knocked
     the trunk read an inertial spike over 15 N at the top of its swing and
     "landed" in the air), or until it is ``search_depth_m`` below its
-    lift-off height, where it gives up and stands.
+    lift-off height, where it gives up and stands. The load it reads has the
+    limb end's planned inertia taken out (:meth:`LoadControl.read`): at
+    0.0375 m/s a sole lowers 70 mm in 80 ms, accelerating down at up to
+    62 m/s^2, and its sensor read its 0.5 kg times that, 30 N, in the air.
 
     Parameters
     ----------

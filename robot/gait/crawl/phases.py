@@ -48,6 +48,17 @@ def lowered(u: float) -> float:
     return smooth((u - UNLOAD - LIFT - CARRY) / (1 - UNLOAD - LIFT - CARRY))
 
 
+def rise_acceleration(u: float) -> float:
+    """Second derivative with respect to u of how far a limb is raised, ``lifted(u) - lowered(u)``.
+
+    Times the clearance over the square of the move's nominal time, it is the
+    swinging limb end's planned vertical acceleration [m/s^2].
+    """
+    lower = 1 - UNLOAD - LIFT - CARRY
+    return (smooth_acceleration((u - UNLOAD) / LIFT) / LIFT**2
+            - smooth_acceleration((u - UNLOAD - LIFT - CARRY) / lower) / lower**2)
+
+
 def lowering(u: float) -> bool:
     """True once a limb move at fraction ``u`` of its time is lowering the limb (and may land)."""
     return u > UNLOAD + LIFT + CARRY

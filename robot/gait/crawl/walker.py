@@ -36,10 +36,12 @@ from robot.gait.crawl.phases import (
     lifted,
     lowered,
     lowering,
+    rise_acceleration,
     smooth,
     smooth_acceleration,
 )
 from robot.gait.crawl.stance import (
+    LIMB_ENDS,
     LIMBS,
     BodyModel,
     CrawlStance,
@@ -219,6 +221,11 @@ class CrawlWalker:
         self.ground = GroundFollower(body_filter_s, self.origin_m[2])
         self.heading = HeadingControl(heading_filter_s, heading_rad, course_heading_rad, max_turn_rad)
         self.touch_down = TouchDown(touch_force_n, search_speed_mps, search_depth_m)
+        #: limb -> the mass below its force sensor [kg]: the limb end and its pads
+        ends = robot.limb_ends()
+        self._sensed_mass_kg = {limb: ends[end].getMass() + sum(pad.getMass() for pad in robot.pads[end])
+                                for limb, end in LIMB_ENDS.items()}
+        self._swing_inertia_n: dict[str, float] = {}  # the moving limb's sensor's inertial reading, as planned
         self._heading_rad = heading_rad  # of the plan's trunk
         self._turn_rad: tuple[float, float] | None = None  # the plan's heading from, to over the shift under way
         self._pace_mps = speed_mps if speed_mps > 0 else self.max_speed_mps / 2  # of the phase timing
@@ -351,7 +358,8 @@ class CrawlWalker:
             (joint targets [rad], joint rates [rad/s], :class:`CrawlReference`).
         """
         dt_s = time_s - self._previous[0] if self._previous is not None else 0.0
-        self.loads.read(sensed, dt_s)
+        self.loads.read(sensed, dt_s, self._swing_inertia_n)  # the inertia planned a period ago: the servo lags
+        self._swing_inertia_n = {}  # until the swing plans it again
         self.heading.measure(sensed.heading_rad, dt_s)
         self._advance(time_s)
         u = (time_s - self._phase_start_s) / self._phase_duration_s
@@ -521,6 +529,8 @@ class CrawlWalker:
         rise = lifted(u) - lowered(u)
         overtime_s = max(time_s - self._phase_start_s - self._phase_duration_s, 0.0)
         z = start[2] + self.clearance_m * rise - self.touch_down.searched_m(overtime_s)
+        down_mps2 = -self.clearance_m * rise_acceleration(u) / self._phase_duration_s**2
+        self._swing_inertia_n = {move.limb: self._sensed_mass_kg[move.limb] * max(down_mps2, 0.0)}
         xy = start[:2] + carried(u) * (move.target - start[:2])
         if move.is_sole:  # toes turn out as the sole rises (the knee is out before it is carried), in as it is carried
             yaw_from, yaw_to = self._sole_stance[move.side].sole_yaw_rad, move.stance.sole_yaw_rad
