@@ -56,10 +56,12 @@ def test_the_cog_follows_the_lipm_plan(flat_walk):
 
 
 def test_the_force_feedbacks_carry_it_over_low_boxes():
-    # 2-5 mm boxes under stiff legs: without the foot force control, the sole
+    # Boxes under stiff legs: without the foot force control, the sole
     # compliance and the step adjustment, one sole takes all the weight on an
-    # edge and the robot topples (docs/simulation.md).
-    boxes = RoughGround(1.0, height_range_m=(0.002, 0.005), size_range_m=(0.10, 0.25), density_per_m2=20.0, seed=0)
+    # edge and the robot topples (docs/simulation.md). 4-8 mm boxes: on the
+    # rubber pads the stiff walker no longer falls on 2-5 mm boxes (seed 0,
+    # 20 s; it did on rigid soles), and falls at 12.9 s on 4-8 mm ones.
+    boxes = RoughGround(1.0, height_range_m=(0.004, 0.008), size_range_m=(0.10, 0.25), density_per_m2=20.0, seed=0)
     course = Course("low_boxes", (Flat(0.5), boxes, Flat(0.7)), goal_m=2.0)
     controlled, _ = walk(0.08, 20.0, course)
     stiff, _ = walk(0.08, 20.0, course, force_gain_m_per_n_s=0.0, ankle_damping_nm_s_per_rad=0.0, step_gain=0.0)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from robot.sim import body_spec
-from robot.sim.body import ARM_JOINTS, LEG_JOINTS, LUMBAR_JOINTS, SIDES, build_robot, close_body_pairs
+from robot.sim.body import ARM_JOINTS, LEG_JOINTS, LUMBAR_JOINTS, SIDES, build_robot, close_body_pairs, standing_positions
 
 
 @pytest.fixture(scope="module")
@@ -77,3 +77,23 @@ def test_default_pose_puts_the_soles_below_the_hips(robot):
     left = robot.soles["left"].getWorldTransform().translation()
     hip_drop = body_spec.HIP_DROP_M + body_spec.LEG_LENGTH_M + body_spec.ANKLE_HEIGHT_M
     assert left.tolist() == pytest.approx([0.0, body_spec.HIP_OFFSET_Y_M, -(hip_drop - body_spec.ANKLE_HEIGHT_M)])
+
+
+def test_every_joint_has_its_geometric_position_limits_enforced(robot):
+    for name, index in robot.dof.items():
+        joint = robot.skeleton.getJoint(name)
+        assert joint.areLimitsEnforced(), name
+        side, _, kind = name.partition("_")
+        low, high = body_spec.JOINT_LIMITS_RAD[kind if side in SIDES else name]
+        assert (joint.getPositionLowerLimit(0), joint.getPositionUpperLimit(0)) == (low, high), name
+
+
+def test_the_stances_lie_inside_the_joint_limits(robot):
+    from robot.gait.crawl import SPLAYED_STANCE, CrawlStance, stance_positions
+
+    skeleton = robot.skeleton
+    low, high = skeleton.getPositionLowerLimits(), skeleton.getPositionUpperLimits()
+    actuated = sorted(robot.dof.values())
+    for q in (standing_positions(robot), stance_positions(robot, CrawlStance()),
+              stance_positions(robot, SPLAYED_STANCE)):  # the splayed stance turns the toes out 1.3 rad
+        assert np.all(low[actuated] <= q[actuated]) and np.all(q[actuated] <= high[actuated])

@@ -15,7 +15,8 @@ above the limb end measures the load through them. The pads are the bodies
 that touch the ground; :meth:`Robot.limb_end_of` names the limb end a pad
 belongs to.
 
-Every joint is a velocity servo with torque and speed limits. Self-collision
+Every joint is a velocity servo with torque, speed and position limits (the
+positions from the body's geometry: ``body_spec.JOINT_LIMITS_RAD``). Self-collision
 is on, but pairs of bodies at most three joints apart never collide: the
 small links of the hip, shoulder and ankle (40 mm boxes where their joint
 axes meet) would otherwise touch their neighbours at rest, and
@@ -161,7 +162,7 @@ def build_robot(name: str = "gorilla") -> Robot:
     Examples
     --------
     >>> robot = build_robot()
-    >>> robot.skeleton.getNumDofs(), round(robot.skeleton.getMass(), 1)  # 30 servoed DOFs and 16 pads
+    >>> robot.skeleton.getNumDofs(), round(robot.skeleton.getMass(), 1)  # 6 free, 24 servoed, 16 pads
     (46, 24.3)
     """
     skeleton = dart.dynamics.Skeleton(name)
@@ -183,6 +184,10 @@ def build_robot(name: str = "gorilla") -> Robot:
         joint_node.setForceUpperLimit(0, torque)
         joint_node.setVelocityLowerLimit(0, -speed)
         joint_node.setVelocityUpperLimit(0, speed)
+        low, high = _position_limits(joint)
+        joint_node.setPositionLowerLimit(0, low)
+        joint_node.setPositionUpperLimit(0, high)
+        joint_node.setLimitEnforcement(True)
         dof[joint] = joint_node.getIndexInSkeleton(0)
         return body
 
@@ -297,6 +302,12 @@ def _add_pads(end, outer: spec.Box, pad_size_m: tuple[float, float], bottom_z_m:
         joint.setActuatorType(dart.dynamics.ActuatorType.SERVO)  # its force limits are the rubber's: robot.sim.world
         pads.append(pad)
     return tuple(pads)
+
+
+def _position_limits(joint: str) -> tuple[float, float]:
+    """The joint's range [rad] (``body_spec.JOINT_LIMITS_RAD``, the same for both sides)."""
+    side, _, kind = joint.partition("_")
+    return spec.JOINT_LIMITS_RAD[kind if side in SIDES else joint]
 
 
 def _limits(joint: str) -> tuple[float, float]:

@@ -67,6 +67,17 @@ RUBBER_SHORE_A = 50.0  # a soft shoe-sole rubber
 RUBBER_DENSITY_KG_M3 = 1200.0
 RUBBER_LOSS_FACTOR = 0.15  # the ratio of loss to storage modulus of a filled natural rubber at a few Hz
 
+# --- joint position limits [rad], from the body's geometry (scripts/joint_limits.py) -----
+# Where a joint's links meet its own limb's links, or its mechanism ends (a knee and an elbow
+# straight, any other joint at half a turn); the same for both sides, the body being symmetric.
+JOINT_LIMITS_RAD = {
+    "lumbar_yaw": (-math.pi, math.pi), "lumbar_pitch": (-math.pi, math.pi),
+    "hip_yaw": (-math.pi, math.pi), "hip_roll": (-math.pi, math.pi), "hip_pitch": (-math.pi, math.pi),
+    "knee": (0.0, 2.93), "ankle_pitch": (-1.88, 1.88), "ankle_roll": (-2.02, 2.02),
+    "shoulder_pitch": (-math.pi, math.pi), "shoulder_roll": (-math.pi, math.pi),
+    "shoulder_yaw": (-math.pi, math.pi), "elbow": (-math.pi, 0.0), "wrist": (-math.pi, math.pi),
+}
+
 # --- actuators ---------------------------------------------------------------------------
 #: Servo limits per joint group: torque [N m], speed [rad/s] (AC servos with harmonic drives).
 LEG_TORQUE_NM, LEG_SPEED_RAD_S = 40.0, 6.0
