@@ -10,7 +10,7 @@ ground are springs and dampers. DART's own joint springs do not carry a
 contact load (the contact solver does not see them: a pad on a joint spring
 sank through its spring, docs/simulation.md), so each is a velocity servo on
 its prismatic joint, commanded back to its rest position within one step
-with at most the force |k x + c v| of its spring and damper (x its
+with at most the force ``abs(k x + c v)`` of its spring and damper (x its
 compression, v the rate): the contact solver meets that force exactly, and
 a pad in the air returns to rest without overshoot. (A position limit on
 such a joint would switch its servo off while the joint is at the limit:
