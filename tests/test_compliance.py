@@ -62,6 +62,37 @@ def test_the_pads_keep_the_total_mass_and_the_contacts_name_the_limb_end(standin
     assert set(standing.contacts()) == {("terrain", "left_sole"), ("terrain", "right_sole")}
 
 
+def test_each_pad_touches_flat_ground_at_one_point_in_its_outer_corner(standing):
+    result = standing.world.getLastCollisionResult()
+    assert result.getNumContacts() == 8  # eight pads, one sphere each
+    inset_m = body_spec.PAD_CONTACT_RADIUS_M
+    half = np.array(body_spec.SOLE.size_m[:2]) / 2 - inset_m
+    for i in range(result.getNumContacts()):
+        contact = result.getContact(i)
+        sole = standing.robot.skeleton.getBodyNode(
+            standing.robot.limb_end_of(contact.collisionObject2.getShapeFrame().getBodyNode().getName()))
+        point = sole.getWorldTransform().inverse().multiply(contact.point)
+        np.testing.assert_allclose(np.abs(point[:2]), half, atol=2e-4)
+
+
+def test_a_sole_whose_front_pads_hang_over_a_tile_edge_stands_on_it():
+    terrain = _one_tile()
+    y_centre = _tile_centre(terrain)[1]
+    front_edge_m = terrain.blocks[terrain.soft][0][1]
+    # the front pads' spheres centred half a radius past the edge: they touch it on their rounded side
+    sole_x_m = front_edge_m - body_spec.SOLE.size_m[0] / 2 + 1.5 * body_spec.PAD_CONTACT_RADIUS_M
+    sim = Simulation([build_skeleton(terrain)])
+    _stand(sim, 1.0, (sole_x_m, y_centre), ground_z_m=0.0105)
+    robot = sim.robot
+    assert sim.contacts().count(("terrain_tile_0", "left_sole")) == 4
+    assert set(sim.contacts()) == {("terrain_tile_0", "left_sole"), ("terrain_tile_0", "right_sole")}
+    deflection = float(sim.terrain[0].getPositions()[0])
+    weight_n = robot.skeleton.getMass() * GRAVITY_MPS2
+    assert deflection == pytest.approx(weight_n / tile_stiffness_n_per_m(0.25, 0.25, 0.01), rel=0.05)
+    pads = [pad.getParentJoint().getIndexInSkeleton(0) for pad in robot.pads["left_sole"]]
+    assert (robot.skeleton.getPositions()[pads] > 0).all()  # all four pads loaded
+
+
 def _one_tile() -> Terrain:
     """A single 0.25 m x 0.25 m foam tile, 10 mm thick, wide enough for both soles."""
     tile = RoughGround(0.5, height_range_m=(0.01, 0.01), size_range_m=(0.25, 0.25), density_per_m2=4.0,

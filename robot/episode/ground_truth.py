@@ -14,8 +14,10 @@ from robot.sim import body_spec as spec
 from robot.sim.body import Robot
 from robot.sim.sensors import BOTTOM_Z_M, CONTACT_FORCE_N, limb_loads
 
-#: Corners of the bottom face of each kind of limb end, in its own frame [m].
-_CORNERS = {kind: np.array([[sx * box.size_m[0] / 2, sy * box.size_m[1] / 2, BOTTOM_Z_M[kind]]
+#: Where each kind of limb end touches flat ground, in its own frame [m]: its pads' contact spheres, in the
+#: corners of its bottom face inset by their radius (robot.sim.body).
+_INSET_M = spec.PAD_CONTACT_RADIUS_M
+_CORNERS = {kind: np.array([[sx * (box.size_m[0] / 2 - _INSET_M), sy * (box.size_m[1] / 2 - _INSET_M), BOTTOM_Z_M[kind]]
                             for sx in (-1, 1) for sy in (-1, 1)])
             for kind, box in (("sole", spec.SOLE), ("hand", spec.HAND))}
 

@@ -12,8 +12,10 @@ its corners stand on prismatic joints along the limb end's normal with a
 spring and a damper (:func:`robot.sim.body_spec.pad_stiffness_n_per_m`):
 together they give the limb end normal and tilt compliance, and the weld
 above the limb end measures the load through them. The pads are the bodies
-that touch the ground; :meth:`Robot.limb_end_of` names the limb end a pad
-belongs to.
+that touch the ground, each through a sphere of ``PAD_CONTACT_RADIUS_M``
+in its outer corner (one contact point per pad; its box is drawn and gives
+its inertia); :meth:`Robot.limb_end_of` names the limb end a pad belongs
+to.
 
 Every joint is a velocity servo with torque, speed and position limits (the
 positions from the body's geometry: ``body_spec.JOINT_LIMITS_RAD``). Self-collision
@@ -52,8 +54,18 @@ def _isometry(translation) -> "dart.math.Isometry3":
     return transform
 
 
-def _set_box(body, box: spec.Box, centre) -> None:
-    """Give ``body`` the mass, inertia and collision box of ``box``, centred at ``centre``."""
+def _set_box(body, box: spec.Box, centre, collides: bool = True) -> None:
+    """Give ``body`` the mass, inertia and box shape of ``box``, centred at ``centre``.
+
+    Parameters
+    ----------
+    body : dartpy BodyNode
+    box : Box
+    centre : array_like
+        The box's centre in ``body``'s frame [m].
+    collides : bool
+        Whether the box is also ``body``'s collision shape (else it is only drawn).
+    """
     x, y, z = box.size_m
     m = box.mass_kg
     body.setMass(m)
@@ -62,8 +74,9 @@ def _set_box(body, box: spec.Box, centre) -> None:
     node = body.createShapeNode(dart.dynamics.BoxShape(np.array(box.size_m)))
     node.setRelativeTranslation(np.asarray(centre, dtype=float))
     node.createVisualAspect()
-    node.createCollisionAspect()
-    node.createDynamicsAspect()
+    if collides:
+        node.createCollisionAspect()
+        node.createDynamicsAspect()
 
 
 def _half(box: spec.Box) -> spec.Box:
@@ -287,7 +300,7 @@ def _add_pads(end, outer: spec.Box, pad_size_m: tuple[float, float], bottom_z_m:
     tuple of dartpy BodyNode
         The four pads: front left, front right, back left, back right.
     """
-    thickness = spec.PAD_THICKNESS_M
+    thickness, radius = spec.PAD_THICKNESS_M, spec.PAD_CONTACT_RADIUS_M
     x, y = ((outer.size_m[i] - pad_size_m[i]) / 2 for i in (0, 1))
     pads = []
     for corner, (sx, sy) in zip(("front_left", "front_right", "back_left", "back_right"),
@@ -298,10 +311,25 @@ def _add_pads(end, outer: spec.Box, pad_size_m: tuple[float, float], bottom_z_m:
         props.mT_ParentBodyToJoint = _isometry((sx * x, sy * y, bottom_z_m + thickness / 2))
         body_props = dart.dynamics.BodyNodeProperties(dart.dynamics.BodyNodeAspectProperties(props.mName))
         joint, pad = end.createPrismaticJointAndBodyNodePair(props, body_props)
-        _set_box(pad, spec.Box((*pad_size_m, thickness), spec.pad_mass_kg(pad_size_m)), (0, 0, 0))
+        _set_box(pad, spec.Box((*pad_size_m, thickness), spec.pad_mass_kg(pad_size_m)), (0, 0, 0), collides=False)
+        _add_contact_sphere(pad, (sx * (pad_size_m[0] / 2 - radius), sy * (pad_size_m[1] / 2 - radius),
+                                  radius - thickness / 2))
         joint.setActuatorType(dart.dynamics.ActuatorType.SERVO)  # its force limits are the rubber's: robot.sim.world
         pads.append(pad)
     return tuple(pads)
+
+
+def _add_contact_sphere(pad, centre_m) -> None:
+    """Give ``pad`` its collision shape: a sphere of ``PAD_CONTACT_RADIUS_M`` centred at ``centre_m`` in its frame.
+
+    A sphere touches flat ground at one point (a box at up to four, each a
+    contact with friction for the solver), so the pad's box is only drawn
+    and carries its inertia.
+    """
+    node = pad.createShapeNode(dart.dynamics.SphereShape(spec.PAD_CONTACT_RADIUS_M))
+    node.setRelativeTranslation(np.asarray(centre_m, dtype=float))
+    node.createCollisionAspect()
+    node.createDynamicsAspect()
 
 
 def _position_limits(joint: str) -> tuple[float, float]:

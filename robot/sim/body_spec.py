@@ -63,6 +63,10 @@ HAND = Box((0.08, 0.08, 0.04), 0.3)  # force-sensed: welded to the wrist link
 PAD_THICKNESS_M = 0.008
 SOLE_PAD_SIZE_M = (0.04, 0.03)  # (x, y) of each of a sole's four pads
 HAND_PAD_SIZE_M = (0.03, 0.03)  # (x, y) of each of a hand's four pads
+#: Each pad touches the ground through a sphere of this radius, its lowest point the pad's bottom face, in
+#: the pad's outer corner (inset by the radius): one contact point per pad (robot.sim.body), and the
+#: support polygon of a sole 0.158 m x 0.098 m, 1 mm inside its outer box on every side.
+PAD_CONTACT_RADIUS_M = 0.001
 RUBBER_SHORE_A = 50.0  # a soft shoe-sole rubber
 RUBBER_DENSITY_KG_M3 = 1200.0
 RUBBER_LOSS_FACTOR = 0.15  # the ratio of loss to storage modulus of a filled natural rubber at a few Hz

@@ -130,7 +130,8 @@ class PoseRecorder:
     Parameters
     ----------
     skeleton : dartpy.dynamics.Skeleton
-        The simulated robot; every body has one box shape node (:mod:`robot.sim.body`).
+        The simulated robot; every body's first shape node is its box (:mod:`robot.sim.body`; a pad's
+        second is the sphere it touches the ground with, not drawn).
     """
 
     def __init__(self, skeleton):
