@@ -1,7 +1,8 @@
 """Sole loads at every 1 ms physics step: how smooth the contacts are.
 
 The biped walks flat ground at a constant speed (physics at 1 ms, the
-walker every 2 ms, as the episode runner drives it); every physics step the
+walker every 2 ms on the state estimate fed by the default sensor hardware,
+as the episode runner drives it); every physics step the
 stance sole's normal force (``robot.sim.sensors.sole_normal_forces_n``) is
 taken in *steady single support*: from the third step on, leaving out the
 first and last ``--trim`` seconds of each single support (touch-down and
@@ -26,9 +27,10 @@ import numpy as np
 
 from falling_risk.cli import Command, positive_float, run_standalone
 from robot.episode.falls import FallDetector
+from robot.episode.observe import attach_sensing
 from robot.gait.biped import BipedWalker
 from robot.sim.course import load_course
-from robot.sim.sensors import sole_normal_forces_n, torso_pitch_roll_rad
+from robot.sim.sensors import sole_normal_forces_n
 from robot.sim.terrain import build_skeleton
 from robot.sim.world import GRAVITY_MPS2, Simulation
 
@@ -71,7 +73,9 @@ def stance_loads(course: str, speed_mps: float, duration_s: float, trim_s: float
     robot.pad_stiffness_n_per_m *= pad_stiffness_scale
     robot.pad_damping_n_s_per_m *= np.sqrt(pad_stiffness_scale)
     walker = BipedWalker(robot)
-    robot.skeleton.setPositions(walker.initial_positions(ground_z_m=0.001))
+    start = walker.initial_positions(ground_z_m=0.001)
+    robot.skeleton.setPositions(start)
+    _, sensed = attach_sensing(sim, start)
     walker.set_speed(speed_mps)
     weight_n = robot.skeleton.getMass() * GRAVITY_MPS2
     single_support_s = walker.planner.single_support_s
@@ -79,7 +83,7 @@ def stance_loads(course: str, speed_mps: float, duration_s: float, trim_s: float
     step, started_s = None, 0.0
     for k in range(int(round(duration_s / sim.time_step_s))):
         if k % 2 == 0:
-            targets, rates, reference = walker.targets(sim.time_s, torso_pitch_roll_rad(robot))
+            targets, rates, reference = walker.targets(sim.time_s, sensed)
         sim.step(targets, rates)
         load_n = sole_normal_forces_n(robot)
         if k % 10 == 0 and (event := detector.check(sim)):

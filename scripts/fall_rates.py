@@ -1,9 +1,10 @@
 """Biped fall rate against speed and roughness, over seeds: episodes from DART physics.
 
 Each rough episode walks ``FLAT_BEFORE_M`` of flat ground, then ``--rough-m``
-of random low boxes (the paper's cushions) of a given height range, then flat
-ground to the goal, at a constant commanded speed; the seed draws the boxes
-and the sensor noise. Two more rows: 2.5 m of flat ground, and the paper's
+of random low boxes of a given height range, or the ``paper_experiment``
+course's cushion segment (0.6 m of 8-12 mm sprung foam tiles: ``--roughness
+"paper cushions"``), then flat ground to the goal, at a constant commanded
+speed; the seed draws the boxes or tiles and the sensor noise. Two more rows: 2.5 m of flat ground, and the paper's
 two 50 mm steps. A fall is whatever robot.episode.falls reads off the physics.
 
 Three rates per cell, because a slower walk takes more steps over the same
@@ -29,20 +30,27 @@ from itertools import product
 from falling_risk.cli import Command, positive_float, positive_int, run_standalone
 from falling_risk.progress import progress
 from robot.episode import EpisodeConfig, run_episode
-from robot.sim.course import Course
+from robot.sim.course import Course, load_course
 from robot.sim.terrain import Flat, RoughGround, Steps
 
 ROUGHNESS_M = {"2-5 mm": (0.002, 0.005), "4-8 mm": (0.004, 0.008), "8-12 mm": (0.008, 0.012),
                "12-16 mm": (0.012, 0.016)}
 SPEEDS_MPS = (0.04, 0.08, 0.12, 0.16)  #: the layer's range, and one step beyond it
+CUSHIONS = "paper cushions"  #: the paper_experiment course's cushion segment, reseeded per episode
 FLAT_BEFORE_M = 0.5
 
 
-def rough_course(height_range_m, rough_m: float) -> Course:
-    segments = (Flat(FLAT_BEFORE_M), RoughGround(rough_m, height_range_m=height_range_m, size_range_m=(0.10, 0.25),
-                                                 density_per_m2=20.0), Flat(0.7))
-    name = "rough_" + "_".join(f"{h * 1000:g}" for h in height_range_m)
-    return Course(name, segments, goal_m=FLAT_BEFORE_M + rough_m + 0.5)
+def rough_segment(name: str, rough_m: float) -> RoughGround:
+    """The rough stretch of a terrain row: ``rough_m`` of rigid boxes of a height range, or the paper's cushions."""
+    if name == CUSHIONS:
+        return next(s for s in load_course("paper_experiment").segments if isinstance(s, RoughGround))
+    return RoughGround(rough_m, height_range_m=ROUGHNESS_M[name], size_range_m=(0.10, 0.25), density_per_m2=20.0)
+
+
+def rough_course(name: str, rough_m: float) -> Course:
+    segment = rough_segment(name, rough_m)
+    course = "cushions" if name == CUSHIONS else "rough_" + "_".join(f"{h * 1000:g}" for h in ROUGHNESS_M[name])
+    return Course(course, (Flat(FLAT_BEFORE_M), segment, Flat(0.7)), goal_m=FLAT_BEFORE_M + segment.length_m + 0.5)
 
 
 def flat_course() -> Course:
@@ -68,7 +76,7 @@ def episode(args):
     name, course, speed, seed, rough_m, window_steps = args
     result = run_episode(EpisodeConfig(course=course, speed_mps=speed, seed=seed, duration_s=120.0))
     summary = dict(result.summary, terrain=name, speed_mps=speed)
-    if name in ROUGHNESS_M:
+    if name in (*ROUGHNESS_M, CUSHIONS):
         summary.update(exposure(result.log, FLAT_BEFORE_M, FLAT_BEFORE_M + rough_m, window_steps))
     return summary
 
@@ -120,21 +128,21 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--window-steps", type=positive_int, default=12,
                         help="falls within this many steps on the boxes are counted apart")
     parser.add_argument("--speeds", type=positive_float, nargs="+", default=SPEEDS_MPS, help="commanded speeds [m/s]")
-    parser.add_argument("--roughness", nargs="+", default=list(ROUGHNESS_M), choices=list(ROUGHNESS_M),
-                        help="box height ranges")
+    parser.add_argument("--roughness", nargs="+", default=list(ROUGHNESS_M), choices=[*ROUGHNESS_M, CUSHIONS],
+                        help="box height ranges, or the paper's cushions")
     parser.add_argument("--workers", type=positive_int, default=2, help="worker processes")
     parser.add_argument("--tables-from", default=None,
                         help="print the tables of an earlier run from the JSON line it printed last; run nothing")
 
 
 def _run(args: argparse.Namespace) -> None:
-    rough = {name: ROUGHNESS_M[name] for name in args.roughness}
+    rough = list(args.roughness)
     if args.tables_from:
         with open(args.tables_from) as file:
             print_tables(json.loads(file.readlines()[-1])["episodes"], rough, args.speeds, args.window_steps)
         return
-    jobs = [(name, rough_course(heights, args.rough_m), speed, seed, args.rough_m, args.window_steps)
-            for (name, heights), speed, seed in product(rough.items(), args.speeds, range(args.seeds))]
+    jobs = [(name, rough_course(name, args.rough_m), speed, seed, rough_segment(name, args.rough_m).length_m,
+             args.window_steps) for name, speed, seed in product(rough, args.speeds, range(args.seeds))]
     jobs += [(name, course, speed, seed, args.rough_m, args.window_steps) for (name, course), speed, seed in
              product((("flat", flat_course()), ("50 mm steps", steps_course())), args.speeds, range(args.other_seeds))]
     with ProcessPoolExecutor(args.workers) as pool:

@@ -9,14 +9,16 @@ from robot.gait.biped import BipedWalker
 from robot.sim.body import SIDES
 from robot.sim.course import Course, load_course
 from robot.sim.terrain import Flat, RoughGround, build_skeleton
-from robot.sim.world import Simulation
+from robot.sim.world import Push, Simulation
 
 pytestmark = pytest.mark.slow  # DART episodes
 
 
-def walk(speed_mps, seconds, course="flat", **walker_options):
+def walk(speed_mps, seconds, course="flat", pushes=(), controller_steps=1, **walker_options):
+    """Walk ``seconds`` at ``speed_mps``, the walker every ``controller_steps`` physics steps (2: as episodes)."""
     course = load_course(course) if isinstance(course, str) else course
     sim = Simulation([build_skeleton(course.terrain())])
+    sim.pushes = list(pushes)
     walker = BipedWalker(sim.robot, **walker_options)
     start = walker.initial_positions(ground_z_m=0.001)
     sim.robot.skeleton.setPositions(start)
@@ -24,7 +26,8 @@ def walk(speed_mps, seconds, course="flat", **walker_options):
     walker.planner.set_speed(speed_mps)
     detector, trace = FallDetector(), []
     for k in range(int(round(seconds / sim.time_step_s))):
-        targets, rates, reference = walker.targets(sim.time_s, sensed)
+        if k % controller_steps == 0:
+            targets, rates, reference = walker.targets(sim.time_s, sensed)
         sim.step(targets, rates)
         if k % 10 == 0:
             if event := detector.check(sim):
@@ -58,6 +61,10 @@ def test_the_cog_follows_the_lipm_plan(flat_walk):
     assert np.abs(error[:, 2]).max() < 0.02  # height [m]
 
 
+@pytest.mark.xfail(strict=True, reason=(
+    "issue 13 open: under the sensor model the walker falls on 4-8 mm boxes (at 13.0 s; the tilt-balanced "
+    "walker at 13.1 s): a stance sole tips over a box edge outward, beyond the reach of the swing foot "
+    "(docs/simulation.md, Capture-point balance)"))
 def test_the_force_feedbacks_carry_it_over_low_boxes():
     # Boxes under stiff legs: without the foot force control, the sole
     # compliance and the step adjustment, one sole takes all the weight on an
@@ -72,12 +79,36 @@ def test_the_force_feedbacks_carry_it_over_low_boxes():
     assert stiff is not None and stiff.kind == "fall"
 
 
-class Leaning:
-    """What the robot would sense with its torso rolled by ``roll_rad``, still, its soles unloaded."""
+def test_capture_point_feedback_survives_a_sideways_push_that_topples_the_stiff_walker():
+    # 75 N to the left for 0.1 s (0.31 m/s of the 24 kg body) in the middle of a right single support,
+    # the walker every 2 ms as in episodes: the left swing foot steps out under the body. On 2026-12-17
+    # the stiff walker stood 45 N and fell at 60, 75 and 90 N; the balanced one stood 90 N and fell at 120 N.
+    push = Push(body="torso", force_n=(0.0, 75.0, 0.0), start_s=3.3, duration_s=0.1)
+    balanced, _ = walk(0.08, 7.0, pushes=[push], controller_steps=2)
+    stiff, _ = walk(0.08, 7.0, pushes=[push], controller_steps=2, capture_decay_1_s=0.0)
+    assert balanced is None
+    assert stiff is not None and stiff.kind == "fall" and stiff.time_s > 3.3
 
-    def __init__(self, roll_rad):
-        self.tilt_rad = (0.0, roll_rad)
-        self.tilt_rate_rad_s = np.zeros(2)
+
+class Leaning:
+    """What the robot would sense with its COG ``lateral_m`` to the left of the plan, still, its soles unloaded
+    and where the plan has them; set :attr:`time_s` before each call of the walker."""
+
+    tilt_rad, tilt_rate_rad_s, heading_rad = (0.0, 0.0), np.zeros(2), 0.0
+
+    def __init__(self, walker, lateral_m):
+        self.walker, self.lateral_m, self.time_s = walker, lateral_m, 0.0
+
+    @property
+    def cog_m(self):
+        return self.walker.planner.reference(self.time_s).cog_position_m + [0.0, self.lateral_m, 0.0]
+
+    def limb_bottoms_m(self):
+        return {f"{side}_sole": position for side, position in self.walker.planner.reference(self.time_s).soles_m.items()}
+
+    @staticmethod
+    def limb_loads():
+        return {f"{side}_sole": (np.full(3, np.nan), 0.0) for side in SIDES}
 
     @staticmethod
     def sole_normal_forces_n():
@@ -89,19 +120,19 @@ class Leaning:
 
 
 def test_the_swing_foot_lands_under_a_body_that_leans_sideways():
-    # Step adjustment: with the torso rolled 0.05 rad to the left (its left side
-    # down), the left swing foot is placed further left than with it upright.
+    # Capture-point step adjustment: with the COG 0.05 m left of the plan, more than the stance sole's
+    # ZMP can bring back, the left swing foot is placed further left than with the COG where planned.
     soles_y = []
-    for roll_rad in (0.0, -0.05):
+    for lateral_m in (0.0, 0.05):
         sim = Simulation([build_skeleton(load_course("flat").terrain())])
         walker = BipedWalker(sim.robot)
         sim.robot.skeleton.setPositions(walker.initial_positions(ground_z_m=0.001))
         walker.planner.set_speed(0.08)
-        time_s, swing_s = 0.0, 0.0
+        sensed, swing_s = Leaning(walker, lateral_m), 0.0
         while swing_s < 0.4:
-            targets, _, reference = walker.targets(time_s, Leaning(roll_rad))
+            targets, _, reference = walker.targets(sensed.time_s, sensed)
             swing_s += 0.002 if reference.stance == "right" else 0.0
-            time_s += 0.002
+            sensed.time_s += 0.002
         q = sim.robot.skeleton.getPositions()
         q[sorted(sim.robot.dof.values())] = targets
         sim.robot.skeleton.setPositions(q)

@@ -6,19 +6,18 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from robot.gait.kinematics import (
-    COG_ABOVE_PELVIS_M,
     LEGS,
     hip_position_m,
     knee_for_pelvis_height_rad,
     leg_forward_kinematics,
     leg_inverse_kinematics,
     pelvis_height_m,
-    pelvis_position_for_cog_m,
     rotation_x,
     rotation_y,
     rotation_z,
 )
-from robot.gait.lipm import LipmWalkPlanner
+from robot.gait.biped import BipedWalker
+from robot.sim.body import build_robot
 from robot.sim.body_spec import ANKLE_HEIGHT_M, HIP_DROP_M, HIP_OFFSET_Y_M, LEG_LENGTH_M, SHANK_LENGTH_M, THIGH_LENGTH_M
 
 STAND_M = np.array([0.0, 0.0, pelvis_height_m(0.0)])
@@ -122,20 +121,15 @@ def test_pelvis_height_stands_the_robot_on_flat_soles(knee):
         knee_for_pelvis_height_rad(pelvis_height_m(0.0) + 0.01)
 
 
-def test_the_cog_sits_close_above_the_pelvis():
-    # body_spec balances about the pelvis: the fixed offset of the pelvis-under-COG model is small.
-    assert 0 <= COG_ABOVE_PELVIS_M < 0.01
-    np.testing.assert_allclose(pelvis_position_for_cog_m([0.1, 0.2, 0.5]), [0.1, 0.2, 0.5 - COG_ABOVE_PELVIS_M])
-
-
 def test_the_walk_at_top_speed_stays_in_the_legs_reach():
-    planner = LipmWalkPlanner()
+    walker = BipedWalker(build_robot())
+    planner = walker.planner
     planner.set_speed(planner.max_speed_mps)
     for t in np.arange(0.0, 8.0, 0.01):
         ref = planner.reference(t)
         if ref.phase == "double_support" and ref.step_index == 3:
             planner.set_speed(0.0)
-        pelvis = pelvis_position_for_cog_m(ref.cog_position_m)
+        pelvis = ref.cog_position_m - walker.cog_offset_m(ref)
         for leg in LEGS:
             foot = getattr(ref, f"{leg}_foot")
             sole_rotation = rotation_z(foot.yaw_rad)

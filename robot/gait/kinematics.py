@@ -19,16 +19,9 @@ sole, inside (-pi/2, pi/2); within those every reachable pose has exactly one.
 Pelvis and COG
 --------------
 The walking pattern (``robot.gait.lipm``) plans the COG; the legs need the
-pelvis. The model here is the simplest that holds for this body: the pelvis
-is upright, directly under the COG, and :data:`COG_ABOVE_PELVIS_M` below it.
-That offset is the COG of body_spec standing straight with the arms hanging
-(:func:`standing_cog_above_pelvis_m`): the trunk, head and upper arms above
-the pelvis balance the legs and forearms below it, so the COG is within
-millimetres of the pelvis centre. At the walking stance (knees bent 0.87 rad
-for the planner's 0.50 m) the feet come up towards the pelvis and the COG sits
-about 7 mm higher than the model says: the pendulum is 1.4 % longer than
-planned, which changes its time constant by 0.7 % and is left to the balance
-controller.
+pelvis. The biped walker (``robot.gait.biped``) places the pelvis where the
+body model, posed in the joint targets, puts the planned COG: with the knees
+bent the COG is about 13 mm ahead of the pelvis centre.
 """
 
 from __future__ import annotations
@@ -155,8 +148,8 @@ def knee_for_pelvis_height_rad(pelvis_height_m: float) -> float:
 
     Examples
     --------
-    >>> round(knee_for_pelvis_height_rad(0.50 - COG_ABOVE_PELVIS_M), 2)  # the planner's default COG height
-    0.87
+    >>> round(knee_for_pelvis_height_rad(0.50), 2)
+    0.86
     """
     l1, l2 = THIGH_LENGTH_M, SHANK_LENGTH_M
     distance = pelvis_height_m - ANKLE_HEIGHT_M - HIP_DROP_M
@@ -166,59 +159,6 @@ def knee_for_pelvis_height_rad(pelvis_height_m: float) -> float:
             f"outside the leg's reach ({abs(l1 - l2):.3f} m, {l1 + l2:.3f} m]"
         )
     return math.acos(min((distance**2 - l1**2 - l2**2) / (2 * l1 * l2), 1.0))
-
-
-def standing_cog_above_pelvis_m() -> float:
-    """Height [m] of the whole-body COG above the pelvis centre, standing straight with the arms hanging.
-
-    Each link of body_spec is a box centred on its segment: trunk links stacked
-    on the lumbar joints, arms hanging from the shoulders, legs straight down
-    from the hips, the sole under the ankle.
-
-    Examples
-    --------
-    >>> round(standing_cog_above_pelvis_m(), 4)
-    0.0012
-    """
-    shoulder = spec.LUMBAR_HEIGHT_M + spec.SHOULDER_HEIGHT_M
-    hand = shoulder - spec.UPPER_ARM_LENGTH_M - spec.FOREARM_LENGTH_M
-    ankle = -HIP_DROP_M - spec.LEG_LENGTH_M
-    trunk = [  # (mass [kg], height of the centre above the pelvis centre [m])
-        (spec.PELVIS.mass_kg, 0.0),
-        (spec.LUMBAR_LINK.mass_kg, spec.LUMBAR_HEIGHT_M),
-        (spec.TORSO.mass_kg, spec.LUMBAR_HEIGHT_M + spec.TORSO.size_m[2] / 2),
-        (spec.HEAD.mass_kg, spec.LUMBAR_HEIGHT_M + spec.NECK_HEIGHT_M + spec.HEAD.size_m[2] / 2),
-    ]
-    arm = [
-        (2 * spec.SHOULDER_LINK.mass_kg, shoulder),
-        (spec.UPPER_ARM.mass_kg, shoulder - spec.UPPER_ARM_LENGTH_M / 2),
-        (spec.FOREARM.mass_kg, hand + spec.FOREARM_LENGTH_M / 2),
-        (spec.HAND.mass_kg, hand - spec.HAND.size_m[2] / 2),
-    ]
-    leg = [
-        (2 * spec.HIP_LINK.mass_kg, -HIP_DROP_M),
-        (spec.THIGH.mass_kg, -HIP_DROP_M - THIGH_LENGTH_M / 2),
-        (spec.SHANK.mass_kg, ankle + SHANK_LENGTH_M / 2),
-        (spec.ANKLE_LINK.mass_kg, ankle),
-        (spec.SOLE.mass_kg, ankle - ANKLE_HEIGHT_M + spec.SOLE.size_m[2] / 2),
-    ]
-    masses, heights = np.array(trunk + 2 * arm + 2 * leg).T
-    return float(masses @ heights / masses.sum())
-
-
-#: COG above the pelvis centre [m] in the pelvis-under-COG model (see the module docstring).
-COG_ABOVE_PELVIS_M = standing_cog_above_pelvis_m()
-
-
-def pelvis_position_for_cog_m(cog_position_m) -> np.ndarray:
-    """Pelvis centre [m] for a COG position: directly under it by :data:`COG_ABOVE_PELVIS_M`.
-
-    Examples
-    --------
-    >>> pelvis_position_for_cog_m([0.1, 0.0, 0.5]).round(4)
-    array([0.1   , 0.    , 0.4988])
-    """
-    return np.asarray(cog_position_m, dtype=float) - [0.0, 0.0, COG_ABOVE_PELVIS_M]
 
 
 ARMS = LEGS
