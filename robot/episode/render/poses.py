@@ -8,18 +8,19 @@ change the simulation: an episode's log is the same, bit for bit, with and
 without poses.
 
 ``poses.npz`` (:func:`save_poses`, :func:`load_poses`; numpy's compressed
-archive, no pickles) holds, for T control periods and the robot's 30 bodies:
+archive, no pickles) holds, for T control periods and the robot's B bodies (46,
+the pads' included):
 
 ========================  =============  ===================================================
 key                       shape, dtype   what
 ========================  =============  ===================================================
 ``format_version``        (), int        :data:`FORMAT_VERSION`
 ``time_s``                (T,), float64  the log rows' times [s]
-``bodies``                (30,), str     body names, in the skeleton's order
-``position_m``            (T, 30, 3) f4  each body frame's origin, world frame [m]
-``quaternion_xyzw``       (T, 30, 4) f4  each body frame's orientation, scalar last
-``box_size_m``            (30, 3) f8     each body's box, in its frame [m]
-``box_offset_m``          (30, 3) f8     the box centre in the body frame [m]
+``bodies``                (B,), str      body names, in the skeleton's order
+``position_m``            (T, B, 3) f4   each body frame's origin, world frame [m]
+``quaternion_xyzw``       (T, B, 4) f4   each body frame's orientation, scalar last
+``box_size_m``            (B, 3) f8      each body's box, in its frame [m]
+``box_offset_m``          (B, 3) f8      the box centre in the body frame [m]
 ``blocks``                (n, 7) f8      the terrain's boxes (:class:`robot.sim.terrain.Terrain`)
 ``cylinders``             (n, 6) f8      its cylinders
 ``ramps``                 (n, 5) f8      its ramps
