@@ -7,6 +7,8 @@ import pytest
 
 from robot.estimation.com import LipmComEstimator
 from robot.gait.balance import capture_point_error_m, desired_zmp_offset_m, landing_shift_m
+from robot.gait.biped import BipedWalker
+from robot.sim.body import build_robot
 
 OMEGA_1_S = math.sqrt(9.81 / 0.5)
 PERIOD_S = 0.002
@@ -85,3 +87,10 @@ def test_the_landing_moves_only_by_what_the_ankle_cannot_take_back_and_more_with
     big = [landing_shift_m([0.0, 0.03], [0.0, 0.02], OMEGA_1_S, OMEGA_1_S, t)[1] for t in (0.1, 0.3, 0.5)]
     assert 0.03 < big[0] < big[1] < big[2]
     assert landing_shift_m([0.0, -0.03], [0.0, -0.02], OMEGA_1_S, OMEGA_1_S, 0.3)[1] == pytest.approx(-big[1])
+
+
+@pytest.mark.parametrize("option, value", [("stance_damping_nm_s_per_rad", 0.0), ("capture_decay_1_s", -1.0),
+                                           ("zmp_margin", 1.5), ("step_shift_s", float("nan"))])
+def test_a_wrong_walker_setting_is_named(option, value):
+    with pytest.raises(ValueError, match=option):
+        BipedWalker(build_robot(), **{option: value})
