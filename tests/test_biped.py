@@ -94,7 +94,7 @@ class Leaning:
     """What the robot would sense with its COG ``lateral_m`` to the left of the plan, still, its soles unloaded
     and where the plan has them; set :attr:`time_s` before each call of the walker."""
 
-    tilt_rad, tilt_rate_rad_s, heading_rad = (0.0, 0.0), np.zeros(2), 0.0
+    tilt_rad, heading_rad = (0.0, 0.0), 0.0
 
     def __init__(self, walker, lateral_m):
         self.walker, self.lateral_m, self.time_s = walker, lateral_m, 0.0

@@ -7,6 +7,30 @@ import numpy as np
 from robot.sim.sensors import CONTACT_FORCE_N
 
 
+def load_and_moment(loads: dict) -> tuple[float, np.ndarray]:
+    """The total normal force [N] of the loaded limb ends and its moment, the sum of force x centre of pressure
+    (x, y) [N m]: their ratio is the ZMP.
+
+    Parameters
+    ----------
+    loads : dict
+        Limb end -> (centre of pressure [m], normal force [N]); ends under ``CONTACT_FORCE_N`` are left out.
+
+    Examples
+    --------
+    >>> force, moment = load_and_moment({"left_sole": (np.array([0.1, 0.06, 0.0]), 100.0),
+    ...                                  "right_sole": (np.array([0.1, -0.06, 0.0]), 300.0)})
+    >>> force, (moment / force).round(3)
+    (400.0, array([ 0.1 , -0.03]))
+    """
+    force, moment = 0.0, np.zeros(2)
+    for cop, normal in loads.values():
+        if normal >= CONTACT_FORCE_N:
+            force += normal
+            moment += normal * cop[:2]
+    return force, moment
+
+
 class ZmpFilter:
     """The ZMP of the limb force sensors, low-passed as a robot reads its force sensors.
 
@@ -44,11 +68,7 @@ class ZmpFilter:
         dt_s : float
             The time since the last update [s].
         """
-        force, moment = 0.0, np.zeros(2)
-        for cop, normal in loads.values():
-            if normal >= CONTACT_FORCE_N:
-                force += normal
-                moment += normal * cop[:2]
+        force, moment = load_and_moment(loads)
         blend = min(dt_s / self.time_constant_s, 1.0)
         self._force_n += blend * (force - self._force_n)
         self._moment_nm += blend * (moment - self._moment_nm)

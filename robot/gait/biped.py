@@ -43,10 +43,11 @@ import numpy as np
 
 from robot.estimation.attitude import GRAVITY_MPS2
 from robot.estimation.com import LipmComEstimator
+from robot.estimation.zmp import load_and_moment
 from robot.gait.balance import capture_point_error_m, desired_zmp_offset_m, landing_shift_m
 from robot.gait.crawl.stance import BodyModel
 from robot.gait.kinematics import leg_inverse_kinematics
-from robot.gait.lipm import _SOLE_HALF_M, FootPose, LipmWalkPlanner
+from robot.gait.lipm import SOLE_HALF_M, FootPose, LipmWalkPlanner
 from robot.sim.body import LEG_JOINTS, SIDES, Robot
 from robot.sim.body_spec import SOLE
 from robot.sim.sensors import CONTACT_FORCE_N
@@ -289,10 +290,8 @@ class BipedWalker:
 
     def _capture_point_feedback(self, reference, dt_s: float, sensed, loads) -> None:
         """The capture point's error from its support, and the ZMP offset that the soles are asked for."""
-        soles = [f"{side}_sole" for side in SIDES]
-        force_n = sum(loads[name][1] for name in soles if loads[name][1] >= CONTACT_FORCE_N)
-        zmp = (sum(loads[name][1] * loads[name][0][:2] for name in soles if loads[name][1] >= CONTACT_FORCE_N)
-               / force_n if force_n > 0 else np.full(2, np.nan))
+        force_n, moment_nm = load_and_moment({name: loads[f"{name}_sole"] for name in SIDES})
+        zmp = moment_nm / force_n if force_n > 0 else np.full(2, np.nan)
         xi_m = self._com.update(sensed.cog_m, zmp, dt_s)
         bottoms = sensed.limb_bottoms_m()
         standing = SIDES if reference.stance == "both" else (reference.stance,)
@@ -304,7 +303,7 @@ class BipedWalker:
         if self.capture_decay_1_s <= 0:
             self.zmp_offset_m = np.zeros(2)
             return
-        reach = self.zmp_margin * _SOLE_HALF_M
+        reach = self.zmp_margin * SOLE_HALF_M
         corners = np.array([planned[side][:2] + sign * reach for side in standing for sign in (-1, 1)])
         zmp_ref = reference.zmp_m[:2]
         self.zmp_offset_m = desired_zmp_offset_m(self.capture_error_m, self.planner.omega_1_s,
@@ -351,7 +350,7 @@ class BipedWalker:
         if self.ankle_damping_nm_s_per_rad <= 0 or dt_s <= 0:
             return
         blend = min(dt_s / self.force_filter_s, 1.0)
-        reach = self.zmp_margin * _SOLE_HALF_M
+        reach = self.zmp_margin * SOLE_HALF_M
         for side, moment_nm in moments_nm.items():
             self._sole_moment_nm[side] += blend * (moment_nm - self._sole_moment_nm[side])
             wanted_m = np.zeros(2)

@@ -83,7 +83,7 @@ STANDING, SHIFT, SINGLE_SUPPORT, DOUBLE_SUPPORT, SETTLE = (
     "standing", "shift", "single_support", "double_support", "settle"
 )
 GRAVITY_MPS2 = 9.81
-_SOLE_HALF_M = np.array(SOLE.size_m[:2]) / 2  # half length (x), half width (y)
+SOLE_HALF_M = np.array(SOLE.size_m[:2]) / 2  #: half length (x), half width (y) of a sole [m]
 
 
 @dataclass(frozen=True)
@@ -469,10 +469,10 @@ class LipmWalkPlanner:
         c1, c2 = shape
         vertex = np.clip(np.divide(-c1, 2 * c2, out=np.ones(2), where=c2 != 0), 0.0, 1.0)
         peak = np.maximum(np.abs(c1 + c2), np.abs(c1 * vertex + c2 * vertex**2))
-        if np.any(peak > _SOLE_HALF_M):
+        if np.any(peak > SOLE_HALF_M):
             raise ValueError(
                 f"step {index}: reaching {speed_mps} m/s needs the ZMP {peak.round(4).tolist()} m from the sole "
-                f"centre, outside the sole (+-{_SOLE_HALF_M.tolist()} m); change the speed in smaller "
+                f"centre, outside the sole (+-{SOLE_HALF_M.tolist()} m); change the speed in smaller "
                 "steps or lengthen the step"
             )
         return shape
