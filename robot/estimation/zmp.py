@@ -16,6 +16,11 @@ def load_and_moment(loads: dict) -> tuple[float, np.ndarray]:
     loads : dict
         Limb end -> (centre of pressure [m], normal force [N]); ends under ``CONTACT_FORCE_N`` are left out.
 
+    Returns
+    -------
+    tuple
+        (total normal force [N], moment (x, y) [N m]).
+
     Examples
     --------
     >>> force, moment = load_and_moment({"left_sole": (np.array([0.1, 0.06, 0.0]), 100.0),
