@@ -61,16 +61,15 @@ def test_the_cog_follows_the_lipm_plan(flat_walk):
     assert np.abs(error[:, 2]).max() < 0.02  # height [m]
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "issue 13 open: under the sensor model the walker falls on 4-8 mm boxes (at 13.0 s; the tilt-balanced "
-    "walker at 13.1 s): a stance sole tips over a box edge outward, beyond the reach of the swing foot "
-    "(docs/simulation.md, Capture-point balance)"))
 def test_the_force_feedbacks_carry_it_over_low_boxes():
     # Boxes under stiff legs: without the foot force control, the sole
     # compliance and the step adjustment, one sole takes all the weight on an
     # edge and the robot topples (docs/simulation.md). 4-8 mm boxes: on the
     # rubber pads the stiff walker no longer falls on 2-5 mm boxes (seed 0,
-    # 20 s; it did on rigid soles), and falls at 12.9 s on 4-8 mm ones.
+    # 20 s; it did on rigid soles), and falls at 12.9 s on 4-8 mm ones. The
+    # balanced walker fell here too (13.0 s) until the plan's ZMP moved inside
+    # the sole centre: a sole tipped outward over a box edge, beyond the reach
+    # of the swing foot.
     boxes = RoughGround(1.0, height_range_m=(0.004, 0.008), size_range_m=(0.10, 0.25), density_per_m2=20.0, seed=0)
     course = Course("low_boxes", (Flat(0.5), boxes, Flat(0.7)), goal_m=2.0)
     controlled, _ = walk(0.08, 20.0, course)

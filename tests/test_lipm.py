@@ -38,9 +38,9 @@ def walk(speeds, times, planner=None):
     return refs
 
 
-def dense(speeds, dt_s=0.01):
+def dense(speeds, planner=None, dt_s=0.01):
     """Every ``dt_s`` from the start to standing again."""
-    return walk(speeds, np.arange(0.0, step_start_s(len(speeds) + 1) + PLANNER.shift_s, dt_s))
+    return walk(speeds, np.arange(0.0, step_start_s(len(speeds) + 1) + PLANNER.shift_s, dt_s), planner)
 
 
 def stance_foot(ref):
@@ -160,10 +160,13 @@ def test_zmp_stays_in_the_support(speeds):
             assert (hull.equations[:, :2] @ ref.zmp_m + hull.equations[:, 2] <= 1e-12).all()
 
 
-def test_steady_walking_keeps_the_zmp_at_the_sole_centre():
-    for ref in dense([0.1] * 5):
+@pytest.mark.parametrize("inset_m", [0.0, PLANNER.zmp_inset_m])
+def test_steady_walking_keeps_the_zmp_at_its_point_in_the_sole(inset_m):
+    planner = LipmWalkPlanner(zmp_inset_m=inset_m)
+    for ref in dense([0.1] * 5, planner):
         if ref.phase == "single_support" and 1 <= ref.step_index <= 4:
-            np.testing.assert_allclose(ref.zmp_m, stance_foot(ref).position_m[:2], atol=1e-9)
+            inward = -1.0 if ref.stance == "left" else 1.0
+            np.testing.assert_allclose(ref.zmp_m, stance_foot(ref).position_m[:2] + [0.0, inward * inset_m], atol=1e-9)
 
 
 def test_swing_foot_clears_and_lands_softly():
@@ -221,6 +224,9 @@ def test_inputs_are_checked():
         LipmWalkPlanner(foot_spacing_m=SOLE.size_m[1])
     with pytest.raises(ValueError, match="cog_height_m"):
         LipmWalkPlanner(cog_height_m=0.0)
+    for bad in (-0.001, SOLE_HALF_M[1], float("nan")):
+        with pytest.raises(ValueError, match="zmp_inset_m"):
+            LipmWalkPlanner(zmp_inset_m=bad)
 
 
 def test_a_speed_change_the_sole_cannot_carry_is_refused():

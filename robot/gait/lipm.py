@@ -42,7 +42,21 @@ that the COG position and velocity at the end of the step (the end of its
 double support) are those of the periodic gait at the commanded speed,
 exactly: two linear equations per axis. Because the pendulum diverges, a few
 millimetres of ZMP are enough (16 mm at most, to stop from 0.20 m/s), and in
-steady walking c1 = c2 = 0, the point contact at the sole centre of the paper.
+steady walking c1 = c2 = 0: the paper's point contact, at a fixed point of the
+sole.
+
+Why that point is inside the sole centre
+----------------------------------------
+The point (``zmp_inset_m``) lies between the sole centre and its inner edge.
+A capture point that strays outward over the stance sole (on uneven ground, a
+sole that lands tilted) can only be brought back by that sole's ankle, by
+moving the ZMP to its outer edge: the swing foot would have to cross the
+stance foot to step under it. One that strays inward can also be caught by
+moving the landing outward (``robot.gait.biped``'s step adjustment moves it up
+to 0.05 m). So the default sets the plan's ZMP at half of the ankle's reach
+inward (0.5 x the walker's 70 % of the 50 mm half width): the ankle's reach
+outward is 1.5 times its reach inward. docs/simulation.md has what this does
+to the fall rate.
 
 So a speed set during the double support before step n is the speed of the
 footsteps of step n, and the COG is on the periodic gait of that speed when
@@ -255,6 +269,9 @@ class LipmWalkPlanner:
     max_step_length_m : float
         Longest step, which sets the highest speed the planner accepts; 0.20 m
         keeps both legs inside their reach at the default COG height.
+    zmp_inset_m : float
+        How far [m] the plan's ZMP rests inside the stance sole's centre, towards
+        the other foot (0 puts it at the centre; see above why it is not).
     gravity_mps2 : float
 
     Examples
@@ -281,6 +298,7 @@ class LipmWalkPlanner:
         clearance_m: float = 0.025,
         shift_s: float = 1.0,
         max_step_length_m: float = 0.20,
+        zmp_inset_m: float = 0.0175,
         gravity_mps2: float = GRAVITY_MPS2,
     ):
         for name, value in (
@@ -291,6 +309,8 @@ class LipmWalkPlanner:
         ):
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{name}: must be a positive finite number, got {value!r}")
+        if not (math.isfinite(zmp_inset_m) and 0 <= zmp_inset_m < SOLE_HALF_M[1]):
+            raise ValueError(f"zmp_inset_m: must be in [0, {SOLE_HALF_M[1]}) m (inside the sole), got {zmp_inset_m!r}")
         if foot_spacing_m <= SOLE.size_m[1]:
             raise ValueError(
                 f"foot_spacing_m: {foot_spacing_m} m would make the soles ({SOLE.size_m[1]} m wide) touch"
@@ -302,6 +322,7 @@ class LipmWalkPlanner:
         self.clearance_m = clearance_m
         self.shift_s = shift_s
         self.max_step_length_m = max_step_length_m
+        self.zmp_inset_m = zmp_inset_m
         self.omega_1_s = math.sqrt(gravity_mps2 / cog_height_m)  # 1 / Tc
         self._speed_mps = 0.0
         self._next_stance = "right"
@@ -381,8 +402,8 @@ class LipmWalkPlanner:
         """From standing at ``time_s``: COG from rest to rest at the first step's capture point."""
         standing = self._phase
         self._next_stance = "right"
-        foot = standing.feet_m["right"][:2]
-        lateral_m = standing.feet_m["left"][1] - foot[1]
+        foot = self._anchor(standing.feet_m["right"], standing.feet_m["left"])
+        lateral_m = self._anchor(standing.feet_m["left"], standing.feet_m["right"])[1] - foot[1]
         position, velocity = self._periodic_start(np.array([0.0, lateral_m]))
         capture_m = foot + position + velocity / self.omega_1_s
         rest = np.zeros(2)
@@ -397,10 +418,11 @@ class LipmWalkPlanner:
         swing = self._next_stance = _other(stance)
         feet = previous.feet_at_end()
         cog_m, cog_mps, _ = previous.cog.state(previous.duration_s)
-        foot = feet[stance][:2]
-        lateral_m = feet[swing][1] - foot[1]
+        lateral_m = feet[swing][1] - feet[stance][1]
         speed_mps = self._speed_mps
-        landing = foot + np.array([speed_mps * self.step_period_s, lateral_m])
+        landing = feet[stance][:2] + np.array([speed_mps * self.step_period_s, lateral_m])
+        foot = self._anchor(feet[stance], feet[swing])  # the ZMP's points: inset into each sole
+        landing_zmp = self._anchor(landing, feet[stance])
         w, single_s, double_s = self.omega_1_s, self.single_support_s, self.double_support_s
 
         def single_support(shape_m):  # ZMP foot + c1 u + c2 u**2, u = tau / single_s
@@ -411,15 +433,16 @@ class LipmWalkPlanner:
             ss = single_support(shape_m)
             x, v, _ = ss.state(single_s)
             zmp = ss.zmp(single_s)
-            return _Pendulum(w, x, v, zmp, (landing - zmp) / double_s, np.zeros(2))
+            return _Pendulum(w, x, v, zmp, (landing_zmp - zmp) / double_s, np.zeros(2))
 
         if speed_mps > 0:  # at the end of the step: the periodic gait's state, exactly
             def end_state(shape_m):
                 x, v, _ = double_support(shape_m).state(double_s)
                 return np.array([x, v])
 
-            target = np.array(self._periodic_start(np.array([speed_mps * self.step_period_s, -lateral_m])))
-            shape = self._zmp_shape_m(end_state, target + [landing, np.zeros(2)], 2, index, speed_mps)
+            step_m = landing_zmp - foot
+            target = np.array(self._periodic_start(np.array([step_m[0], -step_m[1]])))
+            shape = self._zmp_shape_m(end_state, target + [landing_zmp, np.zeros(2)], 2, index, speed_mps)
             transfer = _Phase(DOUBLE_SUPPORT, index, previous.end_s + single_s, double_s, double_support(shape),
                               "both", {stance: feet[stance], swing: _on_ground(landing)})
         else:  # last step: xi at the midpoint of the feet at touch-down, then settle there
@@ -427,7 +450,7 @@ class LipmWalkPlanner:
                 x, v, _ = single_support(shape_m).state(single_s)
                 return (x + v / w)[None]
 
-            midpoint = (foot + landing) / 2
+            midpoint = (feet[stance][:2] + landing) / 2
             shape = self._zmp_shape_m(end_capture, midpoint[None], 1, index, speed_mps)
             rest = np.zeros(2)
             settle = _Quintic.between(single_support(shape).state(single_s), (midpoint, rest, rest),
@@ -437,6 +460,11 @@ class LipmWalkPlanner:
         self._planned = transfer
         return _Phase(SINGLE_SUPPORT, index, previous.end_s, single_s, single_support(shape), stance, feet,
                       _on_ground(landing))
+
+    def _anchor(self, sole_m, other_sole_m) -> np.ndarray:
+        """Where (x, y) [m] the plan's ZMP rests in a sole: ``zmp_inset_m`` from its centre towards the other sole."""
+        inward = math.copysign(self.zmp_inset_m, other_sole_m[1] - sole_m[1])
+        return np.array([sole_m[0], sole_m[1] + inward])
 
     def _periodic_start(self, next_step_m: np.ndarray):
         """COG position and velocity, from the stance foot, at single support start in the periodic gait.
@@ -468,7 +496,7 @@ class LipmWalkPlanner:
             shape[:unknowns, axis] = np.linalg.solve(effect[:, axis, :], target[:, axis] - base[:, axis])
         c1, c2 = shape
         vertex = np.clip(np.divide(-c1, 2 * c2, out=np.ones(2), where=c2 != 0), 0.0, 1.0)
-        peak = np.maximum(np.abs(c1 + c2), np.abs(c1 * vertex + c2 * vertex**2))
+        peak = np.maximum(np.abs(c1 + c2), np.abs(c1 * vertex + c2 * vertex**2)) + [0.0, self.zmp_inset_m]
         if np.any(peak > SOLE_HALF_M):
             raise ValueError(
                 f"step {index}: reaching {speed_mps} m/s needs the ZMP {peak.round(4).tolist()} m from the sole "
