@@ -15,10 +15,10 @@ a few multiplies.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from scipy.linalg import solve_discrete_are
+
+from robot.checks import require_finite
 
 
 class LipmComEstimator:
@@ -44,10 +44,8 @@ class LipmComEstimator:
     """
 
     def __init__(self, omega_1_s: float, cog_noise_m: float = 0.001, acceleration_noise_mps2: float = 0.5):
-        for name, value in (("omega_1_s", omega_1_s), ("cog_noise_m", cog_noise_m),
-                            ("acceleration_noise_mps2", acceleration_noise_mps2)):
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"{name}: must be a positive finite number, got {value!r}")
+        require_finite(("omega_1_s", omega_1_s), ("cog_noise_m", cog_noise_m),
+                       ("acceleration_noise_mps2", acceleration_noise_mps2))
         self.omega_1_s = omega_1_s
         self.cog_noise_m = cog_noise_m
         self.acceleration_noise_mps2 = acceleration_noise_mps2

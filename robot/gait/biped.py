@@ -37,10 +37,10 @@ rate, and why the gains are what they are.
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
 
+from robot.checks import require_finite
 from robot.estimation.attitude import GRAVITY_MPS2
 from robot.estimation.com import LipmComEstimator
 from robot.estimation.zmp import load_and_moment
@@ -121,13 +121,13 @@ class BipedWalker:
                  ankle_return_s: float = 0.5,
                  capture_decay_1_s: float = 4.0, zmp_margin: float = 0.7, step_gain: float = 1.0,
                  step_shift_max_m: float = 0.05, step_shift_s: float = 0.1, step_freeze_s: float = 0.15):
-        _check(("tilt_gain", tilt_gain), ("force_gain_m_per_n_s", force_gain_m_per_n_s),
-               ("ankle_damping_nm_s_per_rad", ankle_damping_nm_s_per_rad), ("capture_decay_1_s", capture_decay_1_s),
-               ("step_gain", step_gain), ("step_shift_max_m", step_shift_max_m), ("step_freeze_s", step_freeze_s),
-               positive=False)
-        _check(("force_return_s", force_return_s), ("force_filter_s", force_filter_s),
-               ("stance_damping_nm_s_per_rad", stance_damping_nm_s_per_rad), ("ankle_return_s", ankle_return_s),
-               ("zmp_margin", zmp_margin), ("step_shift_s", step_shift_s), positive=True)
+        require_finite(("tilt_gain", tilt_gain), ("force_gain_m_per_n_s", force_gain_m_per_n_s),
+                       ("ankle_damping_nm_s_per_rad", ankle_damping_nm_s_per_rad),
+                       ("capture_decay_1_s", capture_decay_1_s), ("step_gain", step_gain),
+                       ("step_shift_max_m", step_shift_max_m), ("step_freeze_s", step_freeze_s), positive=False)
+        require_finite(("force_return_s", force_return_s), ("force_filter_s", force_filter_s),
+                       ("stance_damping_nm_s_per_rad", stance_damping_nm_s_per_rad),
+                       ("ankle_return_s", ankle_return_s), ("zmp_margin", zmp_margin), ("step_shift_s", step_shift_s))
         if zmp_margin > 1:
             raise ValueError(f"zmp_margin: a fraction of the sole, at most 1, got {zmp_margin!r}")
         self.robot = robot
@@ -383,14 +383,6 @@ class BipedWalker:
                            np.clip(shift[1], *lateral), 0.0])
         current = self._step_shift_m[swing]
         current += min(dt_s / self.step_shift_s, 1.0) * (target - current)
-
-
-def _check(*named, positive: bool) -> None:
-    """Raise a ValueError naming the first parameter that is not finite and positive (or non-negative)."""
-    for name, value in named:
-        if not (math.isfinite(value) and (value > 0 if positive else value >= 0)):
-            kind = "positive" if positive else "non-negative"
-            raise ValueError(f"{name}: must be a {kind} finite number, got {value!r}")
 
 
 def _other(side: str) -> str:

@@ -91,6 +91,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from robot.checks import require_finite
 from robot.sim.body_spec import HIP_OFFSET_Y_M, SOLE
 
 STANDING, SHIFT, SINGLE_SUPPORT, DOUBLE_SUPPORT, SETTLE = (
@@ -301,14 +302,12 @@ class LipmWalkPlanner:
         zmp_inset_m: float = 0.0175,
         gravity_mps2: float = GRAVITY_MPS2,
     ):
-        for name, value in (
+        require_finite(
             ("cog_height_m", cog_height_m), ("single_support_s", single_support_s),
             ("double_support_s", double_support_s), ("foot_spacing_m", foot_spacing_m),
             ("clearance_m", clearance_m), ("shift_s", shift_s),
             ("max_step_length_m", max_step_length_m), ("gravity_mps2", gravity_mps2),
-        ):
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"{name}: must be a positive finite number, got {value!r}")
+        )
         if not (math.isfinite(zmp_inset_m) and 0 <= zmp_inset_m < SOLE_HALF_M[1]):
             raise ValueError(f"zmp_inset_m: must be in [0, {SOLE_HALF_M[1]}) m (inside the sole), got {zmp_inset_m!r}")
         if foot_spacing_m <= SOLE.size_m[1]:
