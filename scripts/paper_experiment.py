@@ -1,7 +1,8 @@
 """The paper's two experiments in DART: Fig. 6 (strategy II on two bumps) and the course, case A against case B.
 
 ``fig6``: the biped on ``paper_simulation`` (two 10 mm x 500 mm bumps) with
-speed adjustment alone (strategy II, Table I), over seeds. The paper saw the
+speed adjustment alone (strategy II, Table I), over seeds; with
+``--fixed-speed V``, at that fixed speed instead (is the speed what decides?). The paper saw the
 speed rise on flat ground and fall on the bumps, with no fall. Per seed: the
 outcome and the mean commanded speed while the COG is over a bump and while
 it is on flat ground; a figure of S, R, v_n and v_b against time (the
@@ -32,10 +33,12 @@ import numpy as np
 import pandas as pd
 
 from falling_risk import load_model
-from falling_risk.cli import Command, positive_int, run_standalone
+from falling_risk.cli import Command, positive_float, positive_int, run_standalone
+from falling_risk.errors import InvalidInputError
 from falling_risk.progress import progress
 from robot.episode.closed_loop import COURSE_MODEL, run_course
 from robot.episode.plots import plot_fig10
+from robot.locomotion.parameters import LocomotionParameters
 from robot.sim.course import load_course
 from robot.sim.terrain import Bumps, RoughGround, Steps
 
@@ -84,13 +87,19 @@ def course_run(job) -> dict:
 
 
 def fig6_run(job) -> dict:
-    """One run of strategy II alone on the bumps; its summary and the mean speed command on and off them."""
-    seed, out = job
-    episode = run_course("paper_simulation", strategy="speed", seed=seed)
+    """One run on the bumps, of strategy II alone or at a fixed speed; its summary and the mean speed on and off them."""
+    seed, out, fixed_speed_mps = job
+    if fixed_speed_mps is None:
+        episode, figure = run_course("paper_simulation", strategy="speed", seed=seed), "fig6_paper_simulation.png"
+    else:
+        params = LocomotionParameters(initial_speed_mps={**LocomotionParameters().initial_speed_mps,
+                                                         "biped": fixed_speed_mps})
+        episode = run_course("paper_simulation", strategy="fixed", params=params, seed=seed)
+        figure = f"fig6_fixed_{fixed_speed_mps:g}_mps.png"
     log = episode.log
     on_bump = within(log["cog_x_m"], segment_spans_m(load_course("paper_simulation"), Bumps))
     if seed == out["first_seed"]:
-        plot_fig10(episode, load_model(COURSE_MODEL), Path(out["dir"]) / "fig6_paper_simulation.png")
+        plot_fig10(episode, load_model(COURSE_MODEL), Path(out["dir"]) / figure)
     s = episode.summary
     return {"seed": seed, "outcome": s["outcome"], "time_s": s["time_s"],
             "speed_on_flat_mps": round(float(log.loc[~on_bump, "speed_cmd_mps"].mean()), 4),
@@ -129,23 +138,28 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--first-seed", type=int, default=0, help="the seeds run from this one up")
     parser.add_argument("--out", default="out/paper_experiment", help="folder for the tables and figures")
     parser.add_argument("--workers", type=positive_int, default=2, help="worker processes")
+    parser.add_argument("--fixed-speed", type=positive_float, default=None, metavar="V",
+                        help="fig6 only: the biped at this fixed speed [m/s] instead of strategy II, for comparison")
 
 
 def _run(args: argparse.Namespace) -> None:
+    if args.experiment == "cases" and args.fixed_speed is not None:
+        raise InvalidInputError("--fixed-speed: for fig6 only; the cases are run by strategies I and II")
     out = {"dir": str(Path(args.out)), "first_seed": args.first_seed}
     Path(args.out).mkdir(parents=True, exist_ok=True)
     seeds = range(args.first_seed, args.first_seed + args.seeds)
     if args.experiment == "cases":
         run, jobs = course_run, [("paper_experiment", case, seed, out) for case in CASES for seed in seeds]
     else:
-        run, jobs = fig6_run, [(seed, out) for seed in seeds]
+        run, jobs = fig6_run, [(seed, out, args.fixed_speed) for seed in seeds]
     with ProcessPoolExecutor(args.workers) as pool:
         runs = list(progress(pool.map(run, jobs), total=len(jobs), unit="run", enabled=args.verbosity >= 0))
     tables = [markdown(runs)]
     if args.experiment == "cases":
         tables.append(markdown(cases_summary(runs)))
     text = "\n\n".join(tables)
-    (Path(args.out) / f"{args.experiment}.md").write_text(text + "\n")
+    name = args.experiment if args.fixed_speed is None else f"fig6_fixed_{args.fixed_speed:g}_mps"
+    (Path(args.out) / f"{name}.md").write_text(text + "\n")
     print(text)
     print(json.dumps({"runs": runs}))
 

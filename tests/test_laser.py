@@ -86,6 +86,31 @@ def test_a_50_mm_step_is_seen_ahead_and_flat_ground_reads_zero():
         assert at_step.sum() >= 2 and np.all(np.isfinite(x6))
         np.testing.assert_allclose(x6[at_step], 0.05, atol=0.008)
         assert np.all(x6[on_flat] < 0.01)
+        _, proven = terrain_ahead(_scan_from(laser, robot_x), positions, subtract_reading_errors=True)
+        # at most the step, and short of it by at most the quantum (the two extreme hits' errors)
+        assert np.all(proven[at_step] <= 0.05 + 1e-9) and np.all(proven[at_step] >= 0.05 - spec.LASER_ACCURACY_M)
+        assert np.all(proven[on_flat] == 0.0)
+
+
+@pytest.mark.parametrize("pitch_rad", [-0.03, 0.0, 0.03])
+@pytest.mark.parametrize("height_m", [0.85, LASER_HEIGHT_M, 1.0])
+def test_less_the_reading_errors_the_quantisation_alone_never_reads_as_a_step(pitch_rad, height_m):
+    _, laser = _laser([Flat(4.0)])
+    for robot_x in np.linspace(0.0, 0.1, 7):  # the range quanta fall differently on the ground each time
+        scan = laser.scan(sensor_pose([robot_x, 0.0, height_m], pitch_rad))
+        _, bare = terrain_ahead(scan, robot_x + AHEAD_M)
+        _, proven = terrain_ahead(scan, robot_x + AHEAD_M, subtract_reading_errors=True)
+        assert bare.max() > 0.002 and np.all(proven == 0.0)  # the spread scatters, what it proves does not
+
+
+def test_the_reading_error_is_half_the_quantum_plus_two_sigmas_of_noise():
+    _, exact = _laser([Flat(3.0)], accuracy_m=0.0)
+    _, noisy = _laser([Flat(3.0)], noise_std_m=0.003)
+    assert _scan_from(exact, 0.0).range_error_m == 0.0
+    assert _scan_from(noisy, 0.0).range_error_m == pytest.approx(spec.LASER_ACCURACY_M / 2 + 0.006)
+    scan = _scan_from(noisy, 0.0)
+    vertical = np.abs(scan.directions[np.isfinite(scan.ranges_m), 2])
+    np.testing.assert_allclose(scan.hit_height_errors_m, scan.range_error_m * vertical)
 
 
 @pytest.mark.parametrize("seed", range(4))

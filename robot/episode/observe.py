@@ -15,7 +15,7 @@ estimates its head to be. The privileged ground truth
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -185,7 +185,7 @@ class Senses:
             The same ranges from the estimated head position along the beams turned by the estimated head attitude.
         """
         pose = self.estimator.head_pose()
-        return Scan(pose[:3, 3], self.laser.directions @ pose[:3, :3].T, scan.ranges_m)
+        return replace(scan, origin_m=pose[:3, 3], directions=self.laser.directions @ pose[:3, :3].T)
 
     def observe(self, motion: GaitSwitcher, reference, scan: Scan | None) -> Observation:
         """Read the sensors: x1..x4 against the gait's ``reference``, and with a ``scan`` x5, x6.

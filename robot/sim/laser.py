@@ -71,12 +71,15 @@ class Scan:
 
     ``origin_m`` is the sensor position, ``directions`` the unit beam
     directions (n_beams, 3) in the world, ``ranges_m`` the readings (NaN: no
-    return within the maximum range).
+    return within the maximum range), ``range_error_m`` the largest error of
+    a reading along its beam: half the quantum plus two sigmas of the range
+    noise (0 for exact ranges).
     """
 
     origin_m: np.ndarray
     directions: np.ndarray
     ranges_m: np.ndarray
+    range_error_m: float = 0.0
 
     @property
     def points_m(self) -> np.ndarray:
@@ -87,6 +90,11 @@ class Scan:
     def hits_m(self) -> np.ndarray:
         """The hit points only, in beam order (n_hits, 3)."""
         return self.points_m[np.isfinite(self.ranges_m)]
+
+    @property
+    def hit_height_errors_m(self) -> np.ndarray:
+        """The largest height error of each hit of :attr:`hits_m` [m]: the range error times the beam's slant."""
+        return self.range_error_m * np.abs(self.directions[np.isfinite(self.ranges_m), 2])
 
 
 class LaserRangeFinder:
@@ -162,7 +170,7 @@ class LaserRangeFinder:
         if self.accuracy_m > 0:
             ranges = np.round(ranges / self.accuracy_m) * self.accuracy_m
         ranges[(ranges < 0) | (ranges > self.max_range_m)] = np.nan
-        return Scan(origin, directions, ranges)
+        return Scan(origin, directions, ranges, self.accuracy_m / 2 + 2 * self.noise_std_m)
 
 
 def terrain_ahead(
@@ -172,6 +180,7 @@ def terrain_ahead(
     slope_window_m: float = 2 * FOOT_LENGTH_M,
     smoothing_hits: int = 5,
     max_gap_m: float = 0.3,
+    subtract_reading_errors: bool = False,
 ) -> tuple[np.ndarray, np.ndarray]:
     """x5 (ground slope [rad]) and x6 (step height [m]) at each x position ahead, from one scan.
 
@@ -188,7 +197,17 @@ def terrain_ahead(
     2. *x6* at a position p is the spread (max - min) of the profile within
        one foot length centred on p: the height change a foot placed there
        meets (on a slope this includes the rise over the foot, 16 mm at
-       0.1 rad). *x5* is the arctangent of the least-squares gradient of the
+       0.1 rad). The quantisation alone spreads the profile of flat ground
+       by up to its full band: 6.8 mm one step ahead of a walking biped.
+       With ``subtract_reading_errors`` the spread is taken less what the
+       readings' errors can explain, the highest point at its lowest
+       possible height and the lowest at its highest, each hit's height
+       being uncertain by the scan's range error times the beam's slant (up
+       to 5 mm for the 10 mm quantum, looking down): the height change the
+       foot is sure to meet. Flat ground then reads 0 wherever it is seen,
+       and a step under the quantum reads as less than it is (a 10 mm edge
+       a few millimetres, a 50 mm step 40-50 mm; docs/simulation.md).
+       *x5* is the arctangent of the least-squares gradient of the
        hits within ``slope_window_m`` centred on p, positive uphill in +x.
     3. *No data.* Where a window is not covered by hits (beyond the last hit,
        or overlapping a gap wider than ``max_gap_m``), the value is NaN: the
@@ -208,6 +227,9 @@ def terrain_ahead(
     >>> x5, x6 = terrain_ahead(scan, [0.5, 1.0, 1.5, 5.0])
     >>> (x6.round(2) + 0.0).tolist()  # flat, the 50 mm step, its top, out of range
     [0.0, 0.05, 0.0, nan]
+    >>> _, x6 = terrain_ahead(scan, [0.5, 1.0], subtract_reading_errors=True)
+    >>> (x6.round(3) + 0.0).tolist()  # flat, the step, less what the 10 mm quantum explains
+    [0.0, 0.045]
     """
     if smoothing_hits < 1 or smoothing_hits % 2 == 0:
         raise ValueError(f"smoothing_hits: must be a positive odd number, got {smoothing_hits!r}")
@@ -223,21 +245,27 @@ def terrain_ahead(
     half = smoothing_hits // 2
     padded = np.pad(z, half, mode="edge")
     profile = np.median(np.lib.stride_tricks.sliding_window_view(padded, smoothing_hits), axis=1)
+    if subtract_reading_errors:  # a smoothed height is as uncertain as the least certain hit it was taken from
+        padded = np.pad(scan.hit_height_errors_m[order], half, mode="edge")
+        error = np.max(np.lib.stride_tricks.sliding_window_view(padded, smoothing_hits), axis=1)
+    else:
+        error = np.zeros_like(z)
     gap_starts = x[:-1][np.diff(x) > max_gap_m]
     gap_ends = x[1:][np.diff(x) > max_gap_m]
 
     def covered(low, high):
         return x[0] <= low and high <= x[-1] and not np.any((gap_starts < high) & (gap_ends > low))
 
-    def at(q):  # the profile at q: the lower of the hits either side
+    def at(q):  # the index of the profile at q: the lower of the hits either side
         j = min(int(np.searchsorted(x, q, side="right")) - 1, len(x) - 2)
-        return min(profile[j], profile[j + 1])
+        return j if profile[j] <= profile[j + 1] else j + 1
 
     for i, p in enumerate(positions):
         low, high = p - foot_length_m / 2, p + foot_length_m / 2
         if covered(low, high):
-            heights = np.append(profile[(x >= low) & (x <= high)], [at(low), at(high)])
-            step[i] = heights.max() - heights.min()
+            under_foot = np.append(np.flatnonzero((x >= low) & (x <= high)), [at(low), at(high)])
+            heights, errors = profile[under_foot], error[under_foot]
+            step[i] = max(0.0, np.max(heights - errors) - np.min(heights + errors))
         low, high = p - slope_window_m / 2, p + slope_window_m / 2
         if covered(low, high):
             inside = (x >= low) & (x <= high)
