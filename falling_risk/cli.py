@@ -48,6 +48,32 @@ class UsageError(InvalidInputError):
     """A command-line argument that cannot be used; the message names the option."""
 
 
+def markdown_table(records: list[dict]) -> str:
+    """A Markdown table of records with the same keys, one column per key, in the first record's order.
+
+    Parameters
+    ----------
+    records : list of dict
+        The rows; at least one, all with the first one's keys.
+
+    Returns
+    -------
+    str
+        The header, the rule and one line per record, without a final newline.
+
+    Examples
+    --------
+    >>> print(markdown_table([{"seed": 0, "outcome": "goal"}, {"seed": 1, "outcome": "fall"}]))
+    | seed | outcome |
+    |---|---|
+    | 0 | goal |
+    | 1 | fall |
+    """
+    keys = list(records[0])
+    return "\n".join(["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
+                     + ["| " + " | ".join(str(r[k]) for k in keys) + " |" for r in records])
+
+
 @dataclass(frozen=True)
 class Command:
     """One subcommand of the tool.

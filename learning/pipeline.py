@@ -34,6 +34,7 @@ from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 
 from falling_risk import paper_model, save_model
+from falling_risk.cli import markdown_table
 from falling_risk.model import FallingRiskModel
 from falling_risk.progress import progress as progress_bar
 from falling_risk.structure import NetworkStructure
@@ -248,13 +249,7 @@ def _markdown(report: dict) -> str:
         if isinstance(entry["scores"], str):
             lines += [entry["scores"], ""]
         else:
-            lines += [_table(entry["scores"]), "",
+            lines += [markdown_table(entry["scores"]), "",
                       f"![calibration](calibration_H{horizon.removesuffix(' s')}.png)", ""]
     return "\n".join(lines)
 
-
-def _table(records: list[dict]) -> str:
-    """A Markdown table of rows of equal keys."""
-    keys = list(records[0])
-    return "\n".join(["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
-                     + ["| " + " | ".join(str(r[k]) for k in keys) + " |" for r in records])

@@ -15,13 +15,15 @@ Run ``python scripts/laser_readings.py`` (a few seconds); the last line is JSON.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 
 import numpy as np
 
-from falling_risk.cli import Command, positive_int, run_standalone
+from falling_risk.cli import Command, markdown_table, positive_int, run_standalone
 from robot.sim import body_spec as spec
+from robot.sim.course import load_course
 from robot.sim.laser import LaserRangeFinder, sensor_pose, terrain_ahead
 from robot.sim.terrain import Bumps, Flat, RoughGround, Steps, Terrain, build_skeleton
 
@@ -40,23 +42,24 @@ def terrains(seeds: int) -> dict:
                                        lambda x: np.min(np.abs(x[:, None] - edges), axis=1) < EDGE_M),
            "10 mm bump (edges)": ([Flat(0.5), Bumps(1.0, positions_m=(0.5,)), Flat(3.0)],
                                   lambda x: np.min(np.abs(x[:, None] - bumps), axis=1) < EDGE_M)}
-    for seed in range(seeds):
-        out[f"paper cushions, seed {seed}"] = (
-            [Flat(0.3), RoughGround(1.2, height_range_m=(0.008, 0.012), seed=seed), Flat(3.0)],
-            lambda x: (x > 0.3 + EDGE_M) & (x < 1.5 - EDGE_M))
+    cushions = next(s for s in load_course("paper_experiment").segments if isinstance(s, RoughGround))
+    for seed in range(seeds):  # the course's cushion segment (0.6 m of foam tiles), reseeded
+        out[f"paper cushions, seed {seed}"] = ([Flat(0.3), dataclasses.replace(cushions, seed=seed), Flat(3.0)],
+                                               lambda x: (x > 0.3 + EDGE_M) & (x < 0.9 - EDGE_M))
     return out
 
 
-def readings_mm(segments, counted, subtract_reading_errors: bool) -> np.ndarray:
-    """x6 [mm] at every counted position ahead of every robot position."""
+def readings_mm(segments, counted) -> tuple[np.ndarray, np.ndarray]:
+    """x6 [mm] at every counted position ahead of every robot position: as the episodes read it, and less errors."""
     laser = LaserRangeFinder([build_skeleton(Terrain.from_segments(segments))])
-    values = []
+    bare, proven = [], []
     for robot_x in ROBOT_X_M:
         scan = laser.scan(sensor_pose([robot_x, 0.0, LASER_HEIGHT_M]))
         positions = robot_x + AHEAD_M
-        _, x6 = terrain_ahead(scan, positions, subtract_reading_errors=subtract_reading_errors)
-        values.append(1e3 * x6[counted(positions)])
-    return np.concatenate(values)
+        for out, subtract in ((bare, False), (proven, True)):
+            _, x6 = terrain_ahead(scan, positions, subtract_reading_errors=subtract)
+            out.append(1e3 * x6[counted(positions)])
+    return np.concatenate(bare), np.concatenate(proven)
 
 
 def _add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -67,16 +70,12 @@ def _run(args: argparse.Namespace) -> None:
     rows = []
     for name, (segments, counted) in terrains(args.seeds).items():
         row = {"terrain": name}
-        for label, subtract in (("x6", False), ("less errors", True)):
-            x6 = readings_mm(segments, counted, subtract)
+        for label, x6 in zip(("x6", "less errors"), readings_mm(segments, counted)):
             row |= {f"{label} median mm": round(float(np.median(x6)), 1),
                     f"{label} p95 mm": round(float(np.percentile(x6, 95)), 1),
                     f"{label} max mm": round(float(np.max(x6)), 1)}
         rows.append(row)
-    keys = list(rows[0])
-    print("| " + " | ".join(keys) + " |\n|" + "---|" * len(keys))
-    for row in rows:
-        print("| " + " | ".join(str(row[k]) for k in keys) + " |")
+    print(markdown_table(rows))
     print(json.dumps({"terrains": rows}))
 
 

@@ -33,8 +33,7 @@ import numpy as np
 import pandas as pd
 
 from falling_risk import load_model
-from falling_risk.cli import Command, positive_float, positive_int, run_standalone
-from falling_risk.errors import InvalidInputError
+from falling_risk.cli import Command, UsageError, markdown_table, positive_float, positive_int, run_standalone
 from falling_risk.progress import progress
 from robot.episode.closed_loop import COURSE_MODEL, run_course
 from robot.episode.plots import plot_fig10
@@ -107,13 +106,6 @@ def fig6_run(job) -> dict:
             "event_reason": s["event_reason"]}
 
 
-def markdown(rows: list[dict]) -> str:
-    """The rows as a markdown table, one column per key."""
-    keys = list(rows[0])
-    lines = ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
-    return "\n".join([*lines, *("| " + " | ".join(str(row[k]) for k in keys) + " |" for row in rows)])
-
-
 def cases_summary(runs: list[dict]) -> list[dict]:
     """Per case: falls, goals, the paper's case-B pattern, and the mean time on the seeds both cases finish."""
     finished = {case: {r["seed"]: r["time_s"] for r in runs if r["case"] == case and r["outcome"] == "goal"}
@@ -144,7 +136,7 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _run(args: argparse.Namespace) -> None:
     if args.experiment == "cases" and args.fixed_speed is not None:
-        raise InvalidInputError("--fixed-speed: for fig6 only; the cases are run by strategies I and II")
+        raise UsageError("--fixed-speed: for fig6 only; the cases are run by strategies I and II")
     out = {"dir": str(Path(args.out)), "first_seed": args.first_seed}
     Path(args.out).mkdir(parents=True, exist_ok=True)
     seeds = range(args.first_seed, args.first_seed + args.seeds)
@@ -154,9 +146,9 @@ def _run(args: argparse.Namespace) -> None:
         run, jobs = fig6_run, [(seed, out, args.fixed_speed) for seed in seeds]
     with ProcessPoolExecutor(args.workers) as pool:
         runs = list(progress(pool.map(run, jobs), total=len(jobs), unit="run", enabled=args.verbosity >= 0))
-    tables = [markdown(runs)]
+    tables = [markdown_table(runs)]
     if args.experiment == "cases":
-        tables.append(markdown(cases_summary(runs)))
+        tables.append(markdown_table(cases_summary(runs)))
     text = "\n\n".join(tables)
     name = args.experiment if args.fixed_speed is None else f"fig6_fixed_{args.fixed_speed:g}_mps"
     (Path(args.out) / f"{name}.md").write_text(text + "\n")
