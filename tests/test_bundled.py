@@ -1,6 +1,5 @@
 """The bundled model and measurement sequence, and the main job that uses them."""
 
-import importlib.util
 import re
 from pathlib import Path
 
@@ -11,6 +10,8 @@ from falling_risk import GaitLimits, InvalidMeasurementError, default_model, loa
 from falling_risk.bundled import DEFAULT_MODEL, DEMO_MEASUREMENTS, HANDSET_MODEL
 from falling_risk.demo import load_measurements, run
 from learning.campaign.conditions import CampaignConfig, load_campaign_config
+
+from script_modules import load_script
 
 ROOT = Path(__file__).resolve().parent.parent
 COLUMNS = GaitLimits.paper().columns
@@ -40,9 +41,7 @@ def test_bundled_handset_model_is_the_paper_model():
 
 
 def test_bundled_sequence_is_what_its_script_writes(tmp_path):
-    spec = importlib.util.spec_from_file_location("make_demo_walk", ROOT / "data/measurements/make_demo_walk.py")
-    script = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(script)
+    script = load_script("data/measurements/make_demo_walk.py")
     script.main(tmp_path / "walk.csv")
     assert (tmp_path / "walk.csv").read_text() == DEMO_MEASUREMENTS.read_text()
 

@@ -1,8 +1,5 @@
 """Compliant contacts: the rubber pads under the limb ends and the sprung foam tiles of soft ground."""
 
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -11,6 +8,8 @@ from robot.sim.body import standing_positions
 from robot.sim.sensors import sole_normal_forces_n
 from robot.sim.terrain import Flat, RoughGround, Terrain, build_skeleton, tile_stiffness_n_per_m
 from robot.sim.world import GRAVITY_MPS2, Simulation, placed
+
+from script_modules import load_script
 
 
 def _stand(sim, seconds, offset_m=(0.0, 0.0), ground_z_m=0.0005):
@@ -138,11 +137,7 @@ def test_rigid_rough_ground_has_no_tiles():
 
 
 def _contact_loads_script():
-    path = Path(__file__).resolve().parents[1] / "scripts" / "contact_loads.py"
-    spec = importlib.util.spec_from_file_location("contact_loads", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("scripts/contact_loads.py")
 
 
 @pytest.mark.slow

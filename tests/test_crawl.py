@@ -196,6 +196,20 @@ def test_decision_points_come_every_half_stride():
     assert CrawlWalker.step_length_m(0.0) == 0.0
     assert CrawlWalker.max_speed_mps >= 0.0375
     walker = CrawlWalker(build_robot())
+    walker.set_speed(0.0125)
+    assert walker.step_period_s == pytest.approx(4.0)  # the default stride, at half the pace: twice the time
+
+
+def test_faster_than_the_shortest_cycle_the_stride_grows_instead_of_the_phases_shortening():
+    walker = CrawlWalker(build_robot())
+    walker.set_speed(0.0375)
+    assert walker.step_period_s == pytest.approx(CrawlWalker.MIN_CYCLE_S / 2)
+    assert CrawlWalker.step_length_m(0.0375) == pytest.approx(0.0375 * CrawlWalker.MIN_CYCLE_S / 2)
+    assert CrawlWalker.step_length_m(0.0375) > CrawlWalker.STRIDE_M / 2
+
+
+def test_a_crawl_speed_outside_its_range_is_refused():
+    walker = CrawlWalker(build_robot())
     for bad in (-0.01, float("nan"), CrawlWalker.max_speed_mps * 1.01):
         with pytest.raises(ValueError, match="speed_mps"):
             walker.set_speed(bad)

@@ -1,8 +1,5 @@
 """scripts/paper_experiment.py: where the cushions, steps and bumps lie, and how the runs are summed up."""
 
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 import pandas as pd
 import pytest
@@ -10,15 +7,12 @@ import pytest
 from robot.sim.course import load_course
 from robot.sim.terrain import Bumps, RoughGround, Steps
 
-SCRIPT = Path(__file__).parent.parent / "scripts" / "paper_experiment.py"
+from script_modules import load_script
 
 
 @pytest.fixture(scope="module")
 def script():
-    spec = importlib.util.spec_from_file_location("paper_experiment", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("scripts/paper_experiment.py")
 
 
 def test_the_spans_are_where_the_course_files_lay_them(script):

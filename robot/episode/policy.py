@@ -124,9 +124,10 @@ class LocomotionPolicy:
     step_length_m : dict
         Per gait, a function speed [m/s] -> how far [m] that gait advances in
         one time step k (between two of its decision points): the biped's
-        step length is speed x step period, the crawl advances half a stride
-        per COG shift at any speed. Step n of the horizon is n such lengths
-        ahead of the robot.
+        step length is speed x step period, the crawl advances half its
+        stride per COG shift (0.05 m up to 0.025 m/s, longer above:
+        :meth:`~robot.gait.crawl.CrawlWalker.step_length_m`). Step n of the
+        horizon is n such lengths ahead of the robot.
     params : LocomotionParameters
         Table I.
     initial_gait : str

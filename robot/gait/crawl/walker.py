@@ -123,11 +123,20 @@ class CrawlWalker:
     ----------
     robot : Robot
     speed_mps : float
-        Average forward speed, in [0, :attr:`max_speed_mps`]; a cycle of
-        ``stride_m`` lasts stride / speed. 0 stands (see :meth:`set_speed`).
+        Average forward speed, in [0, :attr:`max_speed_mps`]; a cycle lasts
+        its stride / speed (see ``min_cycle_s``). 0 stands (see :meth:`set_speed`).
     stride_m : float
-        How far every limb, and the body, move per cycle (the first side half
-        as far after standing, to stagger the sides).
+        How far every limb, and the body, move per cycle at paces up to
+        ``stride_m / min_cycle_s`` (the first side half as far after
+        standing, to stagger the sides).
+    min_cycle_s : float
+        The shortest cycle: faster than ``stride_m / min_cycle_s`` the stride
+        grows with the pace instead of the phases shortening. A COG shift is a
+        minimum-jerk move of about 0.13 m (sway from one side to the other,
+        and half a stride forward) over a fifth of the cycle, so its planned
+        ZMP swings out by 5.77 x 0.13 m x the COG height (0.40 m) over g and
+        the shift's time squared: 5 cm in a 4 s cycle, 11 cm in 2.7 s (0.0375
+        m/s on the default stride), near the four limbs' edges.
     clearance_m : float
         How far a swinging limb rises above where it left the ground: above
         the paper's 50 mm steps, so it clears them blind.
@@ -193,10 +202,13 @@ class CrawlWalker:
 
     #: The default stride [m]; a decision point comes every half stride.
     STRIDE_M = 0.10
+    #: The default shortest cycle [s]: the default stride at 0.025 m/s.
+    MIN_CYCLE_S = 4.0
     #: The highest speed [m/s] the crawl takes (the locomotion layer commands up to 0.0375 m/s).
     max_speed_mps = 0.05
 
-    def __init__(self, robot: Robot, speed_mps: float = 0.025, stride_m: float = STRIDE_M, clearance_m: float = 0.07,
+    def __init__(self, robot: Robot, speed_mps: float = 0.025, stride_m: float = STRIDE_M,
+                 min_cycle_s: float = MIN_CYCLE_S, clearance_m: float = 0.07,
                  sway_m: float = 0.06, cog_ahead_m: float = -0.03, stance: CrawlStance = CrawlStance(),
                  start_stance: CrawlStance | None = None, origin_m=(0.0, 0.0, 0.0),
                  force_gain_m_per_n_s: float = 5e-5, force_filter_s: float = 0.02, touch_force_n: float = 15.0,
@@ -206,6 +218,7 @@ class CrawlWalker:
                  stance_change_pace_mps: float = 0.025, level_tolerance_m: float = 0.015):
         self.robot = robot
         self.stride_m = stride_m
+        self.min_cycle_s = min_cycle_s
         self.clearance_m = clearance_m
         self.sway_m = sway_m
         self.cog_ahead_m = cog_ahead_m
@@ -279,15 +292,15 @@ class CrawlWalker:
     def step_length_m(speed_mps: float) -> float:
         """How far [m] the robot advances between two decision points (COG shifts) at ``speed_mps``.
 
-        Half the default stride at any speed that crawls (the speed sets the
-        time between them), 0 standing.
+        Half the default stride (the speed sets the time between them), or
+        half of what the default shortest cycle covers at a faster speed; 0 standing.
         """
-        return CrawlWalker.STRIDE_M / 2 if speed_mps > 0 else 0.0
+        return _stride_m(CrawlWalker.STRIDE_M, CrawlWalker.MIN_CYCLE_S, speed_mps) / 2 if speed_mps > 0 else 0.0
 
     @property
     def step_period_s(self) -> float:
         """Time [s] between two decision points at the current pace (half a cycle)."""
-        return self.stride_m / (2 * self._pace())
+        return self._cycle_s() / 2
 
     def set_speed(self, speed_mps: float) -> None:
         """The average speed [m/s] from the next phase on; 0 finishes the cycle into :data:`STANDING`.
@@ -424,7 +437,7 @@ class CrawlWalker:
         limb = CYCLE[self._phase].removeprefix("move_")
         self._move = _Move(limb, self._ends[limb].copy(), self._move_target(limb), self.stance)
         self._phase_start_s = time_s
-        self._phase_duration_s = MOVE_SHARE * self.stride_m / self._pace()
+        self._phase_duration_s = MOVE_SHARE * self._cycle_s()
         if self._move.is_sole and self._move.stance != self._sole_stance[self._move.side]:
             self._phase_duration_s = max(self._phase_duration_s, self.stance_change_move_s)
 
@@ -445,7 +458,7 @@ class CrawlWalker:
         self._turn_rad = (self._heading_rad, self._heading_rad + turn)
         self._shift = (self._cog_now(), self._shift_target())
         self._phase_start_s = time_s
-        self._phase_duration_s = SHIFT_SHARE * self.stride_m / self._pace()
+        self._phase_duration_s = SHIFT_SHARE * self._cycle_s()
 
     def _pace(self) -> float:
         """The speed [m/s] that times the phases: the commanded pace, at most ``stance_change_pace_mps`` until
@@ -453,6 +466,14 @@ class CrawlWalker:
         if all(stance == self.stance for stance in self._sole_stance.values()):
             return self._pace_mps
         return min(self._pace_mps, self.stance_change_pace_mps)
+
+    def _stride_now_m(self) -> float:
+        """The stride [m] at the current pace."""
+        return _stride_m(self.stride_m, self.min_cycle_s, self._pace())
+
+    def _cycle_s(self) -> float:
+        """How long a cycle lasts at the current pace [s]: its stride over the pace."""
+        return self._stride_now_m() / self._pace()
 
     def _on_level_ground(self) -> bool:
         """True when the four limbs stand within ``level_tolerance_m`` of one height (as they found the ground)."""
@@ -476,7 +497,7 @@ class CrawlWalker:
         ends = self._in_heading_frame()
         side, kind = limb.split("_")
         other = "right" if side == "left" else "left"
-        x = ends[f"{other}_{kind}"][0] + (0.0 if self._closing else self.stride_m / 2)
+        x = ends[f"{other}_{kind}"][0] + (0.0 if self._closing else self._stride_now_m() / 2)
         y = ends[limb][1]
         if kind != "rear" or self._sole_stance[side] == self.stance:
             x = max(x, ends[limb][0])  # no step back, but to a place in another stance
@@ -577,3 +598,8 @@ class CrawlWalker:
     def _in_heading_frame(self) -> dict[str, np.ndarray]:
         """The limb ends (x, y) turned into the frame of the plan's heading."""
         return {limb: rotate_xy(end[:2], -self._heading_rad) for limb, end in self._ends.items()}
+
+
+def _stride_m(stride_m: float, min_cycle_s: float, pace_mps: float) -> float:
+    """The stride [m] at ``pace_mps``: ``stride_m``, or what ``min_cycle_s`` covers at a faster pace."""
+    return max(stride_m, pace_mps * min_cycle_s)
