@@ -1,10 +1,11 @@
 """The transitions over seeds, both ways on flat ground or begun on the paper's cushions: falls, durations, margins.
 
-On flat ground (``--ground flat``), per seed: the robot stands at a random place and heading on the ground
-(x, y within 0.3 m, yaw within 0.4 rad) after a random settling time
-(0.2-1.0 s) in the start pose, and the transition reads the sensor
-hardware (its default noise, bias and latency; the force sensors'
-noise ``--force-noise``, N per axis) through the state estimator.
+On flat ground (``--ground flat``), per seed: the robot stands at a random
+place and heading on the ground (x, y within 0.3 m, yaw within 0.4 rad)
+after a random settling time (0.2-1.0 s) in the start pose, and the
+transition reads the sensor hardware (its default noise, bias and latency;
+the force sensors' noise ``--force-noise``, N per axis) through the state
+estimator.
 
 The contact solver splits a statically indeterminate load differently from
 one 1 ms step to the next, so a limb that carries 50 N on average reads 0
@@ -20,10 +21,10 @@ estimated COG past a position drawn in [0.35, 0.50] m it is asked for the
 quadruped, and the gait switcher stops it and runs the transition where it
 stands, as in a course run. The crawl then stands (speed 0) until the
 episode ends (after twice the walk's nominal time, the transition's and
-20 s). A fall before the
-transition began is the walk's, not the transition's, and is reported
-apart. Only this direction: a crawl's stop waits for level ground (its four
-limbs within 15 mm), so the way back does not begin on the tiles.
+20 s). A fall before the transition began is the walk's, not the
+transition's, and is reported apart. Only this direction: a crawl's stop
+waits for level ground (its four limbs within 15 mm), so the way back does
+not begin on the tiles.
 
 Run ``python scripts/transition_trials.py --help`` for the options.
 """

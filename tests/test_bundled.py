@@ -1,7 +1,6 @@
 """The bundled model and measurement sequence, and the main job that uses them."""
 
 import re
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,7 +12,6 @@ from learning.campaign.conditions import CampaignConfig, load_campaign_config
 
 from script_modules import load_script
 
-ROOT = Path(__file__).resolve().parent.parent
 COLUMNS = GaitLimits.paper().columns
 
 
