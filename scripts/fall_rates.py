@@ -30,7 +30,7 @@ from itertools import product
 from falling_risk.cli import Command, positive_float, positive_int, run_standalone
 from falling_risk.progress import progress
 from robot.episode import EpisodeConfig, run_episode
-from robot.sim.course import Course, load_course
+from robot.sim.course import Course, paper_cushions
 from robot.sim.terrain import Flat, RoughGround, Steps
 
 ROUGHNESS_M = {"2-5 mm": (0.002, 0.005), "4-8 mm": (0.004, 0.008), "8-12 mm": (0.008, 0.012),
@@ -43,7 +43,7 @@ FLAT_BEFORE_M = 0.5
 def rough_segment(name: str, rough_m: float) -> RoughGround:
     """The rough stretch of a terrain row: ``rough_m`` of rigid boxes of a height range, or the paper's cushions."""
     if name == CUSHIONS:
-        return next(s for s in load_course("paper_experiment").segments if isinstance(s, RoughGround))
+        return paper_cushions()
     return RoughGround(rough_m, height_range_m=ROUGHNESS_M[name], size_range_m=(0.10, 0.25), density_per_m2=20.0)
 
 

@@ -23,9 +23,9 @@ import numpy as np
 
 from falling_risk.cli import Command, markdown_table, positive_int, run_standalone
 from robot.sim import body_spec as spec
-from robot.sim.course import load_course
+from robot.sim.course import paper_cushions
 from robot.sim.laser import LaserRangeFinder, sensor_pose, terrain_ahead
-from robot.sim.terrain import Bumps, Flat, RoughGround, Steps, Terrain, build_skeleton
+from robot.sim.terrain import Bumps, Flat, Steps, Terrain, build_skeleton
 
 AHEAD_M = np.arange(0.1, 1.75, 0.05)  #: where x6 is read, ahead of the robot [m]
 ROBOT_X_M = np.linspace(0.0, 0.2, 9)  #: where the robot stands [m]
@@ -42,7 +42,7 @@ def terrains(seeds: int) -> dict:
                                        lambda x: np.min(np.abs(x[:, None] - edges), axis=1) < EDGE_M),
            "10 mm bump (edges)": ([Flat(0.5), Bumps(1.0, positions_m=(0.5,)), Flat(3.0)],
                                   lambda x: np.min(np.abs(x[:, None] - bumps), axis=1) < EDGE_M)}
-    cushions = next(s for s in load_course("paper_experiment").segments if isinstance(s, RoughGround))
+    cushions = paper_cushions()
     for seed in range(seeds):  # the course's cushion segment (0.6 m of foam tiles), reseeded
         out[f"paper cushions, seed {seed}"] = ([Flat(0.3), dataclasses.replace(cushions, seed=seed), Flat(3.0)],
                                                lambda x: (x > 0.3 + EDGE_M) & (x < 0.9 - EDGE_M))

@@ -49,10 +49,10 @@ from robot.gait import transition
 from robot.gait.biped import BipedWalker
 from robot.gait.crawl import CrawlWalker
 from robot.sim.body import build_robot
-from robot.sim.course import Course, load_course
+from robot.sim.course import Course, paper_cushions
 from robot.sim.hardware import SensorSpec
 from robot.sim.sensors import limb_vertical_forces_n
-from robot.sim.terrain import Flat, RoughGround, Terrain, build_skeleton
+from robot.sim.terrain import Flat, Terrain, build_skeleton
 from robot.sim.world import Simulation, placed
 
 WINDOW_STEPS = 20
@@ -120,7 +120,7 @@ class SwitchPast:
 
 def cushion_trial(seed: int, transition_s: float = 12.0) -> dict:
     """Biped to quadruped, begun where the biped stops on the paper's cushions (reseeded by ``seed``)."""
-    cushions = next(s for s in load_course("paper_experiment").segments if isinstance(s, RoughGround))
+    cushions = paper_cushions()
     course = Course("cushions_transition", (Flat(CUSHIONS_FROM_M), cushions, Flat(2.0)), goal_m=2.6)
     switch_x_m = float(np.random.default_rng(seed).uniform(*SWITCH_RANGE_M))
     duration_s = 2 * switch_x_m / WALK_ON_MPS + transition_s + 20.0

@@ -34,7 +34,7 @@ import tomli_w
 
 from falling_risk.bundled import bundled_names, toml_file
 from falling_risk.errors import InvalidInputError
-from robot.sim.terrain import SEGMENT_TYPES, InvalidTerrainError, Terrain
+from robot.sim.terrain import SEGMENT_TYPES, InvalidTerrainError, RoughGround, Terrain
 from robot.tomlfile import load_toml
 
 
@@ -246,3 +246,23 @@ def load_course(name_or_path) -> Course:
     (2.5, ['flat', 'rough', 'flat', 'steps', 'flat'])
     """
     return Course.from_toml(toml_file(name_or_path, "courses", InvalidCourseError))
+
+
+def paper_cushions() -> RoughGround:
+    """The cushion segment of the bundled ``paper_experiment`` course (0.6 m of sprung foam tiles, 8-12 mm).
+
+    The trials that measure the biped, the laser and the transitions on the
+    paper's cushions lay this segment, reseeded, between flat ground.
+
+    Returns
+    -------
+    RoughGround
+        The segment as the course file lays it (its seed 0).
+
+    Examples
+    --------
+    >>> cushions = paper_cushions()
+    >>> cushions.length_m, cushions.height_range_m, cushions.soft
+    (0.6, (0.008, 0.012), True)
+    """
+    return next(s for s in load_course("paper_experiment").segments if isinstance(s, RoughGround))
