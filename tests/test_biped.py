@@ -137,3 +137,39 @@ def test_the_swing_foot_lands_under_a_body_that_leans_sideways():
         sim.robot.skeleton.setPositions(q)
         soles_y.append(sim.robot.soles["left"].getWorldTransform().translation()[1])
     assert soles_y[1] - soles_y[0] > 0.015
+
+
+class Drifted(Leaning):
+    """As :class:`Leaning`, with the soles where the walker last commanded them: set :attr:`commanded` to each
+    reference it returns."""
+
+    commanded = None
+
+    def limb_bottoms_m(self):
+        reference = self.commanded or self.walker.planner.reference(self.time_s)
+        return {f"{side}_sole": position for side, position in reference.soles_m.items()}
+
+
+def test_re_anchored_after_a_moved_landing_the_plan_is_laid_from_where_the_sole_stands():
+    # The body stands 0.05 m left of the plan: the left foot lands out under it (step 0, right stance). Over
+    # the next single support on that foot the legs must hold the COG where the plan has it from that sole,
+    # not carry it back to the plan's line (they do, by 0.05 m, with reanchor_s=0, the default), and the
+    # sole must stay where it landed.
+    sim = Simulation([build_skeleton(load_course("flat").terrain())])
+    walker = BipedWalker(sim.robot, reanchor_s=0.1)
+    walker.planner.set_speed(0.08)
+    sensed = Drifted(walker, 0.05)
+    landed = None
+    while True:
+        _, _, sensed.commanded = walker.targets(sensed.time_s, sensed)
+        plan = walker.planner.reference(sensed.time_s)
+        if plan.step_index == 0 and plan.phase == "double_support" and landed is None:
+            landed = sensed.commanded.left_foot.position_m.copy()
+        if plan.step_index == 1 and sensed.time_s - walker._swing_started_s > 0.4:
+            break
+        sensed.time_s += 0.002
+    moved_m = landed - plan.left_foot.position_m
+    assert moved_m[1] > 0.03  # the landing went out under the body
+    np.testing.assert_allclose(sensed.commanded.left_foot.position_m, landed, atol=1e-9)
+    np.testing.assert_allclose(sensed.commanded.cog_position_m - sensed.commanded.left_foot.position_m,
+                               plan.cog_position_m - plan.left_foot.position_m, atol=0.002)

@@ -5,8 +5,10 @@ targets, puts the planned COG (with the knees bent the COG is 13 mm ahead
 of the pelvis: a pelvis under the COG would leave the ZMP that far off the
 plan); the legs reach the planned sole poses by analytic inverse
 kinematics (the joint targets depend only on where the feet are planned
-relative to the pelvis, so the plan need not be re-anchored in the world);
-the arms and the lumbar hold a fixed pose.
+relative to the pelvis, so the plan needs no anchor in the world); the arms
+and the lumbar hold a fixed pose. A landing moved by the balance below can
+move the plan's frame with it (``reanchor_s``, off by default), so that the
+next footsteps and the COG are laid from where that sole stands.
 
 Balance is capture-point feedback (:mod:`robot.gait.balance`): the
 estimated capture point (:class:`robot.estimation.com.LipmComEstimator`,
@@ -113,6 +115,14 @@ class BipedWalker:
         Time constant with which the swing foot moves to its shifted landing.
     step_freeze_s : float
         The landing is no longer moved in the last this-many seconds of the swing.
+    reanchor_s : float
+        Time constant with which the plan's frame takes over the shift of the
+        sole that landed last (see :meth:`_reanchor`); the soles stay where
+        they are, and the pelvis moves with the frame. 0 (the default) turns
+        it off. At 0.1 s the biped fell less on the paper's cushions (6, 2 and
+        5 of 20 at 0.04, 0.08 and 0.12 m/s, against 10, 14 and 13), but it
+        no longer stood the 75 N sideways push of ``tests/test_biped.py``
+        (it stood 60 N; off, 90 N): docs/simulation.md.
     """
 
     def __init__(self, robot: Robot, planner: LipmWalkPlanner | None = None, tilt_gain: float = 1.0,
@@ -120,11 +130,13 @@ class BipedWalker:
                  ankle_damping_nm_s_per_rad: float = 5.0, stance_damping_nm_s_per_rad: float = 100.0,
                  ankle_return_s: float = 0.5,
                  capture_decay_1_s: float = 4.0, zmp_margin: float = 0.7, step_gain: float = 1.0,
-                 step_shift_max_m: float = 0.05, step_shift_s: float = 0.1, step_freeze_s: float = 0.15):
+                 step_shift_max_m: float = 0.05, step_shift_s: float = 0.1, step_freeze_s: float = 0.15,
+                 reanchor_s: float = 0.0):
         require_finite(("tilt_gain", tilt_gain), ("force_gain_m_per_n_s", force_gain_m_per_n_s),
                        ("ankle_damping_nm_s_per_rad", ankle_damping_nm_s_per_rad),
                        ("capture_decay_1_s", capture_decay_1_s), ("step_gain", step_gain),
-                       ("step_shift_max_m", step_shift_max_m), ("step_freeze_s", step_freeze_s), positive=False)
+                       ("step_shift_max_m", step_shift_max_m), ("step_freeze_s", step_freeze_s),
+                       ("reanchor_s", reanchor_s), positive=False)
         require_finite(("force_return_s", force_return_s), ("force_filter_s", force_filter_s),
                        ("stance_damping_nm_s_per_rad", stance_damping_nm_s_per_rad),
                        ("ankle_return_s", ankle_return_s), ("zmp_margin", zmp_margin), ("step_shift_s", step_shift_s))
@@ -145,6 +157,7 @@ class BipedWalker:
         self.step_shift_max_m = step_shift_max_m
         self.step_shift_s = step_shift_s
         self.step_freeze_s = step_freeze_s
+        self.reanchor_s = reanchor_s
         self._weight_n = robot.skeleton.getMass() * GRAVITY_MPS2
         self._body = BodyModel()  # posed in the joint targets: where the COG is from the pelvis
         self._cog_offset_m: np.ndarray | None = None
@@ -155,7 +168,8 @@ class BipedWalker:
         self._ankle_offset_rad = {side: np.zeros(2) for side in SIDES}  # (pitch, roll)
         self._swing_side: str | None = None  # the foot in the air in the last single support
         self._swing_started_s = 0.0
-        self._step_shift_m = {side: np.zeros(3) for side in SIDES}
+        self._step_shift_m = {side: np.zeros(3) for side in SIDES}  # of each sole from the anchored plan
+        self._anchor_m = np.zeros(3)  # where the plan's frame is moved to: the landings' shifts, taken over
         self.capture_error_m = np.zeros(2)  #: the capture point's error of the last period (x, y) [m]
         self.zmp_offset_m = np.zeros(2)  #: the ZMP offset the soles were last asked for (x, y) [m]
         actuated = sorted(robot.dof.values())
@@ -256,13 +270,15 @@ class BipedWalker:
         tuple
             (joint targets [rad], joint rates [rad/s], the plan's ``WalkReference`` with the landings as commanded).
         """
-        reference = self.planner.reference(time_s)
+        plan = self.planner.reference(time_s)
         dt_s = time_s - self._previous[0] if self._previous is not None else 0.0
+        if plan.stance != "both" and self._swing_side != _other(plan.stance):
+            self._swing_side, self._swing_started_s = _other(plan.stance), time_s
+        self._reanchor(plan, dt_s)
+        reference = _moved(plan, self._anchor_m) if self._anchor_m.any() else plan
         if self._cog_offset_m is None:
             self._cog_offset_m = self.cog_offset_m(reference)
         pelvis = reference.cog_position_m - self._cog_offset_m
-        if reference.stance != "both" and self._swing_side != _other(reference.stance):
-            self._swing_side, self._swing_started_s = _other(reference.stance), time_s
         loads = sensed.limb_loads()
         self._capture_point_feedback(reference, dt_s, sensed, loads)
         raise_m = self._foot_force_control(reference, dt_s, sensed.sole_normal_forces_n())
@@ -367,6 +383,27 @@ class BipedWalker:
             offset = self._ankle_offset_rad[side]
             offset += dt_s * (turn - offset / self.ankle_return_s)
 
+    def _reanchor(self, reference, dt_s: float) -> None:
+        """Take the shift of the sole that landed last into the plan's frame, leaving every sole where it is.
+
+        The plan lays each footstep from its own last one, and the legs put
+        the pelvis where the plan has the COG relative to the soles. A landing
+        moved by the capture point's error is where the body went; left as a
+        correction of that one sole, the stance leg would carry the COG back
+        towards the plan's line over the next single support, which asks the
+        ZMP to leave the sole. So the plan's frame follows the landed sole
+        (with ``reanchor_s``), and the next footsteps are laid from it. That
+        pull back is also what catches a push bigger than one step's shift,
+        which is why this is off by default.
+        """
+        if self.reanchor_s <= 0 or self._swing_side is None or dt_s <= 0:
+            return
+        landed = self._swing_side if reference.stance == "both" else reference.stance
+        taken = min(dt_s / self.reanchor_s, 1.0) * self._step_shift_m[landed]
+        self._anchor_m += taken
+        for shift in self._step_shift_m.values():
+            shift -= taken
+
     def _step_adjustment(self, reference, dt_s: float, time_s: float) -> None:
         """Move the swing foot's landing by the capture-point error predicted at touch-down."""
         swing = self._swing_side
@@ -387,6 +424,15 @@ class BipedWalker:
 
 def _other(side: str) -> str:
     return "left" if side == "right" else "right"
+
+
+def _moved(reference, offset_m: np.ndarray):
+    """``reference`` (a ``WalkReference``) with its COG, ZMP and soles moved by ``offset_m`` [m]."""
+    feet = {side: dataclasses.replace(foot, position_m=foot.position_m + offset_m)
+            for side, foot in (("left", reference.left_foot), ("right", reference.right_foot))}
+    return dataclasses.replace(reference, cog_position_m=reference.cog_position_m + offset_m,
+                               zmp_m=reference.zmp_m + offset_m[:2],
+                               left_foot=feet["left"], right_foot=feet["right"])
 
 
 def _left_load_share(reference, zmp_offset_m) -> float:
