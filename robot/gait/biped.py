@@ -123,6 +123,17 @@ class BipedWalker:
         5 of 20 at 0.04, 0.08 and 0.12 m/s, against 10, 14 and 13), but it
         no longer stood the 75 N sideways push of ``tests/test_biped.py``
         (it stood 60 N; off, 90 N): docs/simulation.md.
+    lateral_cog_gain : float
+        The pelvis target, and with it the COG, moves sideways against the
+        capture point's sideways error by this gain x the error (0 turns it
+        off, as does ``capture_decay_1_s`` <= 0). It catches what the sole
+        and one landing's shift cannot: the ZMP offset stops at the sole's
+        edge, and inward the landing may move only 15 mm, while the hips
+        pull the COG back at once. The joint rates stay those of the targets
+        without it, so that no reading is differenced. Only sideways: the
+        same pull forward and back made the single-support sole load spike
+        (64 % of the samples within 0.5-1.5 body weights, against 99 %
+        without): docs/simulation.md.
     """
 
     def __init__(self, robot: Robot, planner: LipmWalkPlanner | None = None, tilt_gain: float = 1.0,
@@ -131,12 +142,12 @@ class BipedWalker:
                  ankle_return_s: float = 0.5,
                  capture_decay_1_s: float = 4.0, zmp_margin: float = 0.7, step_gain: float = 1.0,
                  step_shift_max_m: float = 0.05, step_shift_s: float = 0.1, step_freeze_s: float = 0.15,
-                 reanchor_s: float = 0.0):
+                 reanchor_s: float = 0.0, lateral_cog_gain: float = 0.5):
         require_finite(("tilt_gain", tilt_gain), ("force_gain_m_per_n_s", force_gain_m_per_n_s),
                        ("ankle_damping_nm_s_per_rad", ankle_damping_nm_s_per_rad),
                        ("capture_decay_1_s", capture_decay_1_s), ("step_gain", step_gain),
                        ("step_shift_max_m", step_shift_max_m), ("step_freeze_s", step_freeze_s),
-                       ("reanchor_s", reanchor_s), positive=False)
+                       ("reanchor_s", reanchor_s), ("lateral_cog_gain", lateral_cog_gain), positive=False)
         require_finite(("force_return_s", force_return_s), ("force_filter_s", force_filter_s),
                        ("stance_damping_nm_s_per_rad", stance_damping_nm_s_per_rad),
                        ("ankle_return_s", ankle_return_s), ("zmp_margin", zmp_margin), ("step_shift_s", step_shift_s))
@@ -158,6 +169,7 @@ class BipedWalker:
         self.step_shift_s = step_shift_s
         self.step_freeze_s = step_freeze_s
         self.reanchor_s = reanchor_s
+        self.lateral_cog_gain = lateral_cog_gain
         self._weight_n = robot.skeleton.getMass() * GRAVITY_MPS2
         self._body = BodyModel()  # posed in the joint targets: where the COG is from the pelvis
         self._cog_offset_m: np.ndarray | None = None
@@ -285,15 +297,17 @@ class BipedWalker:
         self._ankle_damping(reference, dt_s, {side: loads[f"{side}_sole"][1] for side in SIDES},
                             sensed.sole_pressure_moments_nm())
         self._step_adjustment(reference, dt_s, time_s)
+        offsets_m = {side: self._step_shift_m[side] + [0.0, 0.0, raise_m[side]] for side in SIDES}
         planned = self._leg_targets(reference, pelvis)
-        targets = self._leg_targets(reference, pelvis, {side: self._step_shift_m[side] + [0.0, 0.0, raise_m[side]]
-                                                        for side in SIDES})
+        followed = self._leg_targets(reference, pelvis, offsets_m)  # the plan and the feedbacks' filtered states
+        targets = self._leg_targets(reference, pelvis + self._lateral_pull_m(), offsets_m)
         for side in SIDES:
+            followed[self._legs[side][4:6]] += self._ankle_offset_rad[side]
             targets[self._legs[side][4:6]] += self._ankle_offset_rad[side]
-        rates = np.zeros_like(targets)  # of the plan and the feedbacks' filtered states: no reading differenced
+        rates = np.zeros_like(targets)  # of ``followed``: no reading differenced
         if dt_s > 0:
-            rates = (targets - self._previous[1]) / dt_s
-        self._previous = (time_s, targets.copy())
+            rates = (followed - self._previous[1]) / dt_s
+        self._previous = (time_s, followed)
         correction = self.tilt_gain * np.asarray(sensed.tilt_rad, dtype=float)
         for side in SIDES:
             if reference.stance in (side, "both"):
@@ -303,6 +317,12 @@ class BipedWalker:
                      for side, foot in (("left", reference.left_foot), ("right", reference.right_foot))}
         return targets, rates, dataclasses.replace(reference, left_foot=commanded["left"],
                                                    right_foot=commanded["right"])
+
+    def _lateral_pull_m(self) -> np.ndarray:
+        """The pelvis target's sideways move [m] (x, y, z) against the capture point's sideways error."""
+        if self.capture_decay_1_s <= 0:
+            return np.zeros(3)
+        return np.array([0.0, -self.lateral_cog_gain * self.capture_error_m[1], 0.0])
 
     def _capture_point_feedback(self, reference, dt_s: float, sensed, loads) -> None:
         """The capture point's error from its support, and the ZMP offset that the soles are asked for."""
