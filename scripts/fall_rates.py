@@ -118,7 +118,8 @@ def print_tables(episodes, rough, speeds, window_steps: int) -> None:
     rows = [*rough, *(n for n in ("flat", "50 mm steps") if n in names)]
     print("\n".join(table(episodes, rows, speeds, lambda cell: f"{falls(cell)}/{len(cell)}")))
     print(f"\nFalls per 100 steps on the boxes, and falls within the first {window_steps} steps on them:")
-    print("\n".join(table(episodes, [*rough, "all boxes"], speeds, lambda cell: per_step(cell, window_steps))))
+    pooled = ["all boxes"] if sum(name in ROUGHNESS_M for name in rough) > 1 else []
+    print("\n".join(table(episodes, [*rough, *pooled], speeds, lambda cell: per_step(cell, window_steps))))
 
 
 def _add_arguments(parser: argparse.ArgumentParser) -> None:

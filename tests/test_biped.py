@@ -78,15 +78,20 @@ def test_the_force_feedbacks_carry_it_over_low_boxes():
     assert stiff is not None and stiff.kind == "fall"
 
 
-def test_capture_point_feedback_survives_a_sideways_push_that_topples_the_stiff_walker():
-    # 75 N to the left for 0.1 s (0.31 m/s of the 24 kg body) in the middle of a right single support,
-    # the walker every 2 ms as in episodes: the left swing foot steps out under the body. On 2026-12-17
-    # the stiff walker stood 45 N and fell at 60, 75 and 90 N; the balanced one stood 90 N and fell at 120 N.
-    push = Push(body="torso", force_n=(0.0, 75.0, 0.0), start_s=3.3, duration_s=0.1)
+@pytest.mark.parametrize("force_n, without", [
+    (75.0, {"capture_decay_1_s": 0.0}),  # the capture-point feedback: the stiff walker
+    (120.0, {"lateral_cog_gain": 0.0}),  # the sideways COG pull
+], ids=["capture_point_feedback", "sideways_cog_pull"])
+def test_a_balance_feedback_survives_a_sideways_push_that_topples_the_walker_without_it(force_n, without):
+    # To the left for 0.1 s (75 N: 0.31 m/s of the 24 kg body) in the middle of a right single support, the
+    # walker every 2 ms as in episodes: the left swing foot steps out under the body, and the hips pull the COG
+    # back. On 2026-12-17 the stiff walker stood 45 N and fell at 60, 75 and 90 N; the balanced one without the
+    # sideways pull stood 90 N and fell at 120 N. On 2026-12-18 the walker with it stood 120 N and fell at 150 N.
+    push = Push(body="torso", force_n=(0.0, force_n, 0.0), start_s=3.3, duration_s=0.1)
     balanced, _ = walk(0.08, 7.0, pushes=[push], controller_steps=2)
-    stiff, _ = walk(0.08, 7.0, pushes=[push], controller_steps=2, capture_decay_1_s=0.0)
+    weaker, _ = walk(0.08, 7.0, pushes=[push], controller_steps=2, **without)
     assert balanced is None
-    assert stiff is not None and stiff.kind == "fall" and stiff.time_s > 3.3
+    assert weaker is not None and weaker.kind == "fall" and weaker.time_s > 3.3
 
 
 class Leaning:

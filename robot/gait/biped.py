@@ -16,7 +16,8 @@ from the encoders' COG and the force sensors' ZMP) is compared with the
 plan's, each from its support. Its error asks the soles for a ZMP offset
 (ankle damping control: each loaded ankle turns until its sole's measured
 centre of pressure is where the offset wants it), and what the sole cannot
-give moves the swing foot's landing, forward and sideways. An ankle
+give moves the swing foot's landing, forward and sideways; sideways the
+hips also pull the COG against the error (``lateral_cog_gain``). An ankle
 strategy turns the stance ankles back against the measured torso pitch and
 roll, and a foot force control lengthens one leg and shortens the other
 until the soles share the weight as the ZMP asks.
@@ -127,8 +128,8 @@ class BipedWalker:
         The pelvis target, and with it the COG, moves sideways against the
         capture point's sideways error by this gain x the error (0 turns it
         off, as does ``capture_decay_1_s`` <= 0). It catches what the sole
-        and one landing's shift cannot: the ZMP offset stops at the sole's
-        edge, and inward the landing may move only 15 mm, while the hips
+        and one landing's shift cannot: the ZMP offset stops short of the
+        sole's edge, and inward the landing may move only 15 mm, while the hips
         pull the COG back at once. The joint rates stay those of the targets
         without it, so that no reading is differenced. Only sideways: the
         same pull forward and back made the single-support sole load spike
