@@ -78,7 +78,6 @@ def stance_loads(course: str, speed_mps: float, duration_s: float, trim_s: float
     _, sensed = attach_sensing(sim, start)
     walker.set_speed(speed_mps)
     weight_n = robot.skeleton.getMass() * GRAVITY_MPS2
-    single_support_s = walker.planner.single_support_s
     detector, samples, previous, outcome = FallDetector(), [], None, "walking"
     step, started_s = None, 0.0
     for k in range(int(round(duration_s / sim.time_step_s))):
@@ -93,7 +92,7 @@ def stance_loads(course: str, speed_mps: float, duration_s: float, trim_s: float
         if reference.phase == "single_support" and reference.step_index != step:
             step, started_s = reference.step_index, sim.time_s
         steady = (reference.phase == "single_support" and reference.step_index >= 3
-                  and started_s + trim_s <= sim.time_s <= started_s + single_support_s - trim_s)
+                  and started_s + trim_s <= sim.time_s <= started_s + reference.phase_duration_s - trim_s)
         if steady and on_cushions:
             x, y = robot.soles[stance].getWorldTransform().translation()[:2]
             steady = float(terrain.height_at(x, y)) > CUSHION_M

@@ -229,6 +229,63 @@ def test_inputs_are_checked():
             LipmWalkPlanner(zmp_inset_m=bad)
 
 
+def across_boundaries(speeds, planner):
+    """(just before, just after) every phase boundary of a walk, found from the phases' times; speeds set as by walk()."""
+    planner.set_speed(speeds[0])
+    after, pairs = planner.reference(0.0), []
+    while after.phase != "standing" or not pairs:
+        end_s = after.phase_start_s + after.phase_duration_s
+        before = planner.reference(end_s - EPS_S)
+        if before.phase == "double_support":
+            n = before.step_index + 1
+            planner.set_speed(speeds[n] if n < len(speeds) else 0.0)
+        after = planner.reference(end_s + EPS_S)
+        pairs.append((before, after))
+    return pairs
+
+
+def test_a_cadence_that_scales_with_speed_keeps_the_walk_ratio():
+    planner = LipmWalkPlanner(cadence_speed_mps=0.08)
+    assert planner.step_period_at_s(0.08) == T and planner.step_period_at_s(0.0) == T
+    pairs = across_boundaries(SPEEDS, planner)
+    for before, after in pairs:
+        for value in ("cog_position_m", "cog_velocity_mps", "zmp_m"):
+            np.testing.assert_allclose(getattr(after, value), getattr(before, value), atol=1e-8, err_msg=value)
+    starts = [after for _, after in pairs if after.phase == "single_support"]
+    assert len(starts) == len(SPEEDS) + 1  # and the last step, to stop
+    for n, speed in enumerate(SPEEDS):
+        period_s = starts[n + 1].time_s - starts[n].time_s
+        assert period_s == pytest.approx(T * np.sqrt(0.08 / speed), abs=1e-8)  # v T**2 stays 0.08 m s
+        advance_m = stance_foot(starts[n + 1]).position_m[0] - stance_foot(starts[n]).position_m[0]
+        assert advance_m == pytest.approx(planner.step_length_at_m(speed), abs=1e-12)
+        if n and SPEEDS[n - 1] == speed:  # on the periodic gait of its speed
+            travelled_m = starts[n + 1].cog_position_m[0] - starts[n].cog_position_m[0]
+            assert travelled_m / period_s == pytest.approx(speed, abs=1e-9)
+    stop = [after for _, after in pairs if after.phase == "settle"][0]
+    assert stop.time_s - starts[-1].time_s == pytest.approx(T_SS, abs=1e-8)  # the last step: the fixed single support
+    for ref in walk(SPEEDS, np.arange(0.0, pairs[-1][1].time_s, 0.01), LipmWalkPlanner(cadence_speed_mps=0.08)):
+        if ref.phase == "single_support":
+            assert (np.abs(ref.zmp_m - stance_foot(ref).position_m[:2]) <= SOLE_HALF_M).all()
+            assert swing_foot(ref).position_m[2] <= PLANNER.clearance_m + 1e-12
+
+
+def test_the_cadence_is_held_past_four_times_its_speed():
+    planner = LipmWalkPlanner(cadence_speed_mps=0.05)
+    assert planner.step_period_at_s(0.01) == pytest.approx(2 * T)
+    assert planner.step_period_at_s(0.4) == pytest.approx(T / 2)
+    for cadence_mps in (0.2, 0.01, 1.0):  # the longest step: on the law, past 4 v_c, below v_c / 4
+        scaled = LipmWalkPlanner(cadence_speed_mps=cadence_mps)
+        assert scaled.step_length_at_m(scaled.max_speed_mps) == pytest.approx(scaled.max_step_length_m)
+        assert scaled.step_length_at_m(scaled.max_speed_mps * 0.99) < scaled.max_step_length_m
+    fixed = LipmWalkPlanner()
+    assert fixed.step_length_at_m(0.1) == pytest.approx(0.1 * T) and fixed.max_speed_mps == pytest.approx(0.2 / T)
+    for bad in (0.0, -0.08, float("nan")):
+        with pytest.raises(ValueError, match="cadence_speed_mps"):
+            LipmWalkPlanner(cadence_speed_mps=bad)
+    with pytest.raises(ValueError, match="cadence_speed_mps: the shortest step"):
+        LipmWalkPlanner(single_support_s=0.2, double_support_s=0.2, cadence_speed_mps=0.08)
+
+
 def test_a_speed_change_the_sole_cannot_carry_is_refused():
     # Short steps leave the pendulum too little time to diverge: the ZMP would have to leave the sole.
     planner = LipmWalkPlanner(single_support_s=0.3, double_support_s=0.1)

@@ -55,7 +55,7 @@ from robot.sim.body import LEG_JOINTS, SIDES, Robot
 from robot.sim.body_spec import SOLE
 from robot.sim.sensors import CONTACT_FORCE_N
 
-_STEP_PERIOD_S = LipmWalkPlanner().step_period_s  # of the default timing
+_DEFAULT_PLAN = LipmWalkPlanner()  # the default timing, whose step length the locomotion layer predicts with
 _LEVEL = np.eye(3)  # pelvis and soles are kept level
 #: Arm pose while walking: slightly spread so the hands clear the thighs [rad].
 ARM_POSE_RAD = {"shoulder_roll": 0.15, "elbow": -0.2}
@@ -235,7 +235,7 @@ class BipedWalker:
     @staticmethod
     def step_length_m(speed_mps: float) -> float:
         """How far [m] the biped advances per step, between two double supports, at ``speed_mps``."""
-        return speed_mps * _STEP_PERIOD_S
+        return _DEFAULT_PLAN.step_length_at_m(speed_mps)
 
     def initial_positions(self, ground_z_m: float = 0.0) -> np.ndarray:
         """Generalised positions of the robot standing as the plan starts (pelvis free joint included)."""
@@ -430,7 +430,7 @@ class BipedWalker:
         swing = self._swing_side
         if dt_s <= 0 or self.step_gain == 0 or self.capture_decay_1_s <= 0 or reference.stance in (swing, "both"):
             return
-        remaining_s = self.planner.single_support_s - (time_s - self._swing_started_s)
+        remaining_s = reference.phase_duration_s - (time_s - self._swing_started_s)
         if remaining_s < self.step_freeze_s:
             return
         shift = self.step_gain * landing_shift_m(self.capture_error_m, self.zmp_offset_m, self.planner.omega_1_s,

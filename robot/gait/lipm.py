@@ -117,7 +117,8 @@ class WalkReference:
     ``stance`` is ``"left"``, ``"right"`` or ``"both"``; ``step_index`` counts
     the steps of the planner: a step is a single support and the double
     support or settle after it, and a shift or standing belongs to the step
-    that comes next.
+    that comes next. The phase began at ``phase_start_s`` and lasts
+    ``phase_duration_s`` (inf while standing).
     """
 
     time_s: float
@@ -129,6 +130,8 @@ class WalkReference:
     zmp_m: np.ndarray
     left_foot: FootPose
     right_foot: FootPose
+    phase_start_s: float = 0.0
+    phase_duration_s: float = math.inf
 
     @property
     def is_double_support(self) -> bool:
@@ -271,7 +274,8 @@ class LipmWalkPlanner:
         pelvis of body_spec (0.54 m up with straight legs) lowered by knees bent
         about 50 degrees (see ``robot.gait.kinematics.knee_for_pelvis_height_rad``).
     single_support_s, double_support_s : float
-        Durations of the phases of a step; their sum is the step period.
+        Durations of the phases of a step; their sum is the step period (at
+        ``cadence_speed_mps``, when the cadence scales with the speed).
     foot_spacing_m : float
         Lateral distance between the sole centres, the hip spacing by default;
         it must exceed the sole width so that the feet never touch.
@@ -283,6 +287,14 @@ class LipmWalkPlanner:
     max_step_length_m : float
         Longest step, which sets the highest speed the planner accepts; 0.20 m
         keeps both legs inside their reach at the default COG height.
+    cadence_speed_mps : float, optional
+        None keeps the cadence fixed: every step lasts single plus double
+        support. A speed v_c makes the cadence scale with the speed, as people
+        walk: the step period is that sum at v_c and goes as 1 / sqrt(v) around
+        it, so that the walk ratio (step length over step rate, v T**2) stays
+        constant (Sekiya and Nagasaki, Gait & Posture 7, 1998). The double support
+        keeps its duration, and the period is held within [1/2, 2] times the sum
+        (speeds v_c / 4 to 4 v_c); a last step (speed 0) takes the fixed period.
     zmp_inset_m : float
         How far [m] the plan's ZMP rests inside the stance sole's centre, towards
         the other foot (0 puts it at the centre; see above why it is not).
@@ -314,6 +326,7 @@ class LipmWalkPlanner:
         max_step_length_m: float = 0.20,
         zmp_inset_m: float = 0.0175,
         gravity_mps2: float = GRAVITY_MPS2,
+        cadence_speed_mps: float | None = None,
     ):
         require_finite(
             ("cog_height_m", cog_height_m), ("single_support_s", single_support_s),
@@ -323,6 +336,11 @@ class LipmWalkPlanner:
         )
         if not (math.isfinite(zmp_inset_m) and 0 <= zmp_inset_m < SOLE_HALF_M[1]):
             raise ValueError(f"zmp_inset_m: must be in [0, {SOLE_HALF_M[1]}) m (inside the sole), got {zmp_inset_m!r}")
+        if cadence_speed_mps is not None and not (math.isfinite(cadence_speed_mps) and cadence_speed_mps > 0):
+            raise ValueError(f"cadence_speed_mps: a positive speed [m/s] or None, got {cadence_speed_mps!r}")
+        if cadence_speed_mps is not None and single_support_s <= double_support_s:
+            raise ValueError(f"cadence_speed_mps: the shortest step (half of {single_support_s + double_support_s} s) "
+                             f"must outlast its double support ({double_support_s} s)")
         if foot_spacing_m <= SOLE.size_m[1]:
             raise ValueError(
                 f"foot_spacing_m: {foot_spacing_m} m would make the soles ({SOLE.size_m[1]} m wide) touch"
@@ -335,6 +353,7 @@ class LipmWalkPlanner:
         self.shift_s = shift_s
         self.max_step_length_m = max_step_length_m
         self.zmp_inset_m = zmp_inset_m
+        self.cadence_speed_mps = cadence_speed_mps
         self.omega_1_s = math.sqrt(gravity_mps2 / cog_height_m)  # 1 / Tc
         self._speed_mps = 0.0
         self._next_stance = "right"
@@ -345,11 +364,43 @@ class LipmWalkPlanner:
 
     @property
     def step_period_s(self) -> float:
+        """Single plus double support [s]: every step's period, or with ``cadence_speed_mps`` the period at that speed."""
         return self.single_support_s + self.double_support_s
+
+    def step_period_at_s(self, speed_mps: float) -> float:
+        """The period [s] of a step at ``speed_mps`` (see ``cadence_speed_mps``).
+
+        Examples
+        --------
+        >>> planner = LipmWalkPlanner(cadence_speed_mps=0.08)
+        >>> [round(planner.step_period_at_s(v), 3) for v in (0.04, 0.08, 0.12)]
+        [1.414, 1.0, 0.816]
+        """
+        if self.cadence_speed_mps is None or speed_mps <= 0:
+            return self.step_period_s
+        scale = math.sqrt(self.cadence_speed_mps / speed_mps)
+        return self.step_period_s * min(max(scale, 0.5), 2.0)
+
+    def single_support_at_s(self, speed_mps: float) -> float:
+        """The single support [s] of a step at ``speed_mps``: its period less the double support."""
+        if self.cadence_speed_mps is None or speed_mps <= 0:
+            return self.single_support_s
+        return self.step_period_at_s(speed_mps) - self.double_support_s
+
+    def step_length_at_m(self, speed_mps: float) -> float:
+        """How far [m] a step at ``speed_mps`` puts the swing foot ahead of the stance foot."""
+        return speed_mps * self.step_period_at_s(speed_mps)
 
     @property
     def max_speed_mps(self) -> float:
-        return self.max_step_length_m / self.step_period_s
+        """The highest speed [m/s], at which a step is ``max_step_length_m`` long."""
+        if self.cadence_speed_mps is None:
+            return self.max_step_length_m / self.step_period_s
+        t0_s, vc = self.step_period_s, self.cadence_speed_mps
+        speed = self.max_step_length_m**2 / (t0_s**2 * vc)  # the step length is t0 sqrt(vc v) from vc / 4 to 4 vc
+        if speed > 4 * vc:
+            return 2 * self.max_step_length_m / t0_s  # above 4 vc it is v t0 / 2
+        return speed if speed >= vc / 4 else self.max_step_length_m / (2 * t0_s)  # below vc / 4, 2 v t0
 
     @property
     def speed_mps(self) -> float:
@@ -378,7 +429,7 @@ class LipmWalkPlanner:
         feet = {side: FootPose(position.copy(), np.zeros(3)) for side, position in phase.feet_m.items()}
         if phase.name == SINGLE_SUPPORT:
             swing = _other(phase.stance)
-            feet[swing] = self._swing(phase.feet_m[swing], phase.landing_m, tau_s)
+            feet[swing] = self._swing(phase.feet_m[swing], phase.landing_m, tau_s, phase.duration_s)
         return WalkReference(
             time_s=time_s,
             phase=phase.name,
@@ -389,6 +440,8 @@ class LipmWalkPlanner:
             zmp_m=np.array(phase.cog.zmp(tau_s)),
             left_foot=feet["left"],
             right_foot=feet["right"],
+            phase_start_s=phase.start_s,
+            phase_duration_s=phase.duration_s,
         )
 
     def _advance(self, time_s: float) -> _Phase:
@@ -416,7 +469,7 @@ class LipmWalkPlanner:
         self._next_stance = "right"
         foot = self._anchor(standing.feet_m["right"], standing.feet_m["left"])
         lateral_m = self._anchor(standing.feet_m["left"], standing.feet_m["right"])[1] - foot[1]
-        position, velocity = self._periodic_start(np.array([0.0, lateral_m]))
+        position, velocity = self._periodic_start(np.array([0.0, lateral_m]), self.step_period_at_s(self._speed_mps))
         capture_m = foot + position + velocity / self.omega_1_s
         rest = np.zeros(2)
         start = (standing.cog.cog_m, rest, rest)
@@ -432,10 +485,11 @@ class LipmWalkPlanner:
         cog_m, cog_mps, _ = previous.cog.state(previous.duration_s)
         lateral_m = feet[swing][1] - feet[stance][1]
         speed_mps = self._speed_mps
-        landing = feet[stance][:2] + np.array([speed_mps * self.step_period_s, lateral_m])
+        period_s = self.step_period_at_s(speed_mps)
+        landing = feet[stance][:2] + np.array([speed_mps * period_s, lateral_m])
         foot = self._anchor(feet[stance], feet[swing])  # the ZMP's points: inset into each sole
         landing_zmp = self._anchor(landing, feet[stance])
-        w, single_s, double_s = self.omega_1_s, self.single_support_s, self.double_support_s
+        w, single_s, double_s = self.omega_1_s, self.single_support_at_s(speed_mps), self.double_support_s
 
         def single_support(shape_m):  # ZMP foot + c1 u + c2 u**2, u = tau / single_s
             c1, c2 = shape_m
@@ -453,7 +507,7 @@ class LipmWalkPlanner:
                 return np.array([x, v])
 
             step_m = landing_zmp - foot
-            target = np.array(self._periodic_start(np.array([step_m[0], -step_m[1]])))
+            target = np.array(self._periodic_start(np.array([step_m[0], -step_m[1]]), period_s))
             shape = self._zmp_shape_m(end_state, target + [landing_zmp, np.zeros(2)], 2, index, speed_mps)
             transfer = _Phase(DOUBLE_SUPPORT, index, previous.end_s + single_s, double_s, double_support(shape),
                               "both", {stance: feet[stance], swing: _on_ground(landing)})
@@ -478,10 +532,10 @@ class LipmWalkPlanner:
         inward = math.copysign(self.zmp_inset_m, other_sole_m[1] - sole_m[1])
         return np.array([sole_m[0], sole_m[1] + inward])
 
-    def _periodic_start(self, next_step_m: np.ndarray):
+    def _periodic_start(self, next_step_m: np.ndarray, period_s: float):
         """COG position and velocity, from the stance foot, at single support start in the periodic gait.
 
-        The gait's next step is ``next_step_m`` (forward, lateral) from the
+        The gait's steps last ``period_s``; its next step is ``next_step_m`` (forward, lateral) from the
         stance foot; forward steps repeat, lateral ones alternate. Over a step
         the capture point's offset from the stance foot maps as e -> E e - b s
         and the convergent component's as f -> f / E - c s, with E = e^(w T)
@@ -489,7 +543,7 @@ class LipmWalkPlanner:
         their fixed point, and the COG is the mean of the two components.
         """
         w = self.omega_1_s
-        growth = math.exp(w * self.step_period_s)
+        growth = math.exp(w * period_s)
         ramp = w * self.double_support_s
         diverging = math.expm1(ramp) / ramp * next_step_m / np.array([growth - 1, growth + 1])
         converging = -math.expm1(-ramp) / ramp * growth * next_step_m / np.array([1 - growth, growth + 1])
@@ -517,9 +571,8 @@ class LipmWalkPlanner:
             )
         return shape
 
-    def _swing(self, lift_m: np.ndarray, landing_m: np.ndarray, tau_s: float) -> FootPose:
-        """Quintic along the ground, sin**2 lift: zero velocity at lift-off and touch-down."""
-        duration = self.single_support_s
+    def _swing(self, lift_m: np.ndarray, landing_m: np.ndarray, tau_s: float, duration: float) -> FootPose:
+        """Quintic along the ground, sin**2 lift over ``duration`` [s]: zero velocity at lift-off and touch-down."""
         u = tau_s / duration
         along = u**3 * (10 - 15 * u + 6 * u**2)
         along_rate = 30 * u**2 * (1 - u) ** 2 / duration
