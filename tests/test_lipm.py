@@ -230,7 +230,7 @@ def test_inputs_are_checked():
 
 
 def across_boundaries(speeds, planner):
-    """(just before, just after) every phase boundary of a walk, found from the phases' times; speeds set as by walk()."""
+    """(just before, just after) every phase boundary of a walk, from the phases' times; speeds set as walk() does."""
     planner.set_speed(speeds[0])
     after, pairs = planner.reference(0.0), []
     while after.phase != "standing" or not pairs:

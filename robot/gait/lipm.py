@@ -364,7 +364,7 @@ class LipmWalkPlanner:
 
     @property
     def step_period_s(self) -> float:
-        """Single plus double support [s]: every step's period, or with ``cadence_speed_mps`` the period at that speed."""
+        """Single plus double support [s]: every step's period, or the period at ``cadence_speed_mps``."""
         return self.single_support_s + self.double_support_s
 
     def step_period_at_s(self, speed_mps: float) -> float:
