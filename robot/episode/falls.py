@@ -60,8 +60,8 @@ class FallDetector:
             return Event("diverged", sim.time_s, f"speed {np.abs(velocities).max():.0f} beyond {DIVERGED_SPEED}")
         robot = sim.robot
         ends = robot.limb_ends()
-        lowest = min(body.getWorldTransform().translation()[2] for body in ends.values())
-        height = robot.pelvis.getWorldTransform().translation()[2] - lowest
+        lowest = min(body.getTransform().translation()[2] for body in ends.values())
+        height = robot.pelvis.getTransform().translation()[2] - lowest
         if height < self.pelvis_height_min_m:
             return Event("fall", sim.time_s, f"pelvis {height:.2f} m above the lowest limb end")
         tilt = torso_tilt_rad(robot)

@@ -30,7 +30,7 @@ def support_margin_m(robot: Robot, loads=None) -> float:
     :func:`robot.sim.sensors.limb_loads` of now, if already read.
     """
     loads = limb_loads(robot) if loads is None else loads
-    corners = [body.getWorldTransform().multiply(c)[:2] for name, body in robot.limb_ends().items()
+    corners = [body.getTransform().multiply(c)[:2] for name, body in robot.limb_ends().items()
                if loads[name][1] >= CONTACT_FORCE_N for c in _CORNERS[name.split("_")[1]]]
     if not corners:
         return float("nan")

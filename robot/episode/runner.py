@@ -299,10 +299,10 @@ class _Run:
         """One row of the log: the readings, the gait's state and plan, and the simulator's ground truth; the poses."""
         robot, motion, reference = self.robot, self.motion, self.reference
         cog = robot.skeleton.getCOM()
-        soles = {side: sole.getWorldTransform().translation() for side, sole in robot.soles.items()}
+        soles = {side: sole.getTransform().translation() for side, sole in robot.soles.items()}
         true_loads = limb_loads(robot)
         true_shift = support_shift_m(
-            {side: sole.getWorldTransform().multiply([0.0, 0.0, BOTTOM_Z_M["sole"]]) for side, sole in robot.soles.items()},
+            {side: sole.getTransform().multiply([0.0, 0.0, BOTTOM_Z_M["sole"]]) for side, sole in robot.soles.items()},
             reference.soles_m, true_loads)
         estimator = self.senses.estimator
         self.rows.append({

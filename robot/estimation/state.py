@@ -62,7 +62,7 @@ class StateEstimator:
         self.model = model or build_robot()
         start = np.asarray(start_positions, dtype=float)
         self.model.skeleton.setPositions(start)
-        self.attitude = attitude or AttitudeFilter(initial_rotation=self.model.torso.getWorldTransform().rotation())
+        self.attitude = attitude or AttitudeFilter(initial_rotation=self.model.torso.getTransform().rotation())
         self._model_ends = [self.model.limb_ends()[name] for name in LIMB_ENDS]
         self._weights_n = np.array([model_end.getMass() * GRAVITY_MPS2 for model_end in self._model_ends])
         self._bottoms_m = [np.array([0.0, 0.0, BOTTOM_Z_M[name.split("_")[1]]]) for name in LIMB_ENDS]
@@ -139,9 +139,9 @@ class StateEstimator:
             return
         self._q[self._actuated] = self.reading.joint_angles_rad
         self.model.skeleton.setPositions(self._q)  # the pelvis at the origin, unturned: all below is in its frame
-        pelvis_rotation = self.attitude.rotation @ self.model.torso.getWorldTransform().rotation().T
+        pelvis_rotation = self.attitude.rotation @ self.model.torso.getTransform().rotation().T
         self._pelvis_rotation = pelvis_rotation
-        transforms = [model_end.getWorldTransform().matrix() for model_end in self._model_ends]
+        transforms = [model_end.getTransform().matrix() for model_end in self._model_ends]
         self._end_rotations = [pelvis_rotation @ t[:3, :3] for t in transforms]
         self._end_origins = [pelvis_rotation @ t[:3, 3] for t in transforms]
         relative = [origin + rotation @ b for origin, rotation, b in zip(self._end_origins, self._end_rotations,
@@ -237,7 +237,7 @@ class StateEstimator:
             4 x 4, odometry frame from head.
         """
         self._pose()
-        head = self.model.head.getWorldTransform().matrix()  # the model stays posed in the last reading
+        head = self.model.head.getTransform().matrix()  # the model stays posed in the last reading
         pose = np.eye(4)
         pose[:3, :3] = self._pelvis_rotation @ head[:3, :3]
         pose[:3, 3] = self._pelvis_m + self._pelvis_rotation @ head[:3, 3]

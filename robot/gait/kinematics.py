@@ -56,6 +56,31 @@ def rotation_z(angle_rad: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
+def heading_pitch_rotation_vector(heading_rad: float, pitch_rad: float) -> np.ndarray:
+    """The rotation vector [rad] of ``rotation_z(heading_rad) @ rotation_y(pitch_rad)``, the angle in [0, pi].
+
+    A free joint's rotation, in closed form from the product of the two
+    half-angle quaternions (scipy's general conversion of the matrix costs
+    about 0.1 ms, a twentieth of a walker's control period).
+
+    Examples
+    --------
+    >>> from scipy.spatial.transform import Rotation
+    >>> v = heading_pitch_rotation_vector(0.4, 1.2)
+    >>> np.allclose(v, Rotation.from_matrix(rotation_z(0.4) @ rotation_y(1.2)).as_rotvec(), atol=1e-15)
+    True
+    """
+    cz, sz = math.cos(heading_rad / 2), math.sin(heading_rad / 2)
+    cy, sy = math.cos(pitch_rad / 2), math.sin(pitch_rad / 2)
+    w, vector = cz * cy, np.array([-sz * sy, cz * sy, sz * cy])  # qz(heading) qy(pitch), (w, x, y, z)
+    if w < 0:
+        w, vector = -w, -vector  # the same rotation, turned the short way
+    sine = float(np.linalg.norm(vector))
+    if sine == 0.0:
+        return np.zeros(3)
+    return vector * (2.0 * math.atan2(sine, w) / sine)
+
+
 def hip_position_m(leg: str, pelvis_position_m, pelvis_rotation) -> np.ndarray:
     """Where the hip joint of ``leg`` is in the world."""
     side = {"left": 1.0, "right": -1.0}.get(leg)

@@ -220,7 +220,7 @@ class Transition:
     def _frame_from_start(self, start: np.ndarray) -> None:
         """The soles' frame (middle of the soles on the ground, x along their heading) and the limb ends in it."""
         self._model.skeleton.setPositions(start)
-        soles = {side: self._model.soles[side].getWorldTransform() for side in SIDES}
+        soles = {side: self._model.soles[side].getTransform() for side in SIDES}
         bottoms = {side: t.multiply([0.0, 0.0, BOTTOM_Z_M["sole"]]) for side, t in soles.items()}
         heading = sum(t.rotation()[:, 0] for t in soles.values())
         self._yaw_rad = float(np.arctan2(heading[1], heading[0]))
@@ -228,7 +228,7 @@ class Transition:
         self._ends = {f"{side}_rear": self._local(bottoms[side]) for side in SIDES}
         self._sole_rotations = {side: rotation_z(-self._yaw_rad) @ soles[side].rotation() for side in SIDES}
         for side in SIDES:
-            hand = self._model.hands[side].getWorldTransform().multiply([0.0, 0.0, BOTTOM_Z_M["hand"]])
+            hand = self._model.hands[side].getTransform().multiply([0.0, 0.0, BOTTOM_Z_M["hand"]])
             self._ends[f"{side}_front"] = self._local(hand)
         for sole in SOLES:  # the soles define the ground: their heights become load-control offsets
             self._ends[sole][2] = 0.0
@@ -242,7 +242,7 @@ class Transition:
     def _measured_trunk(self, start: np.ndarray) -> np.ndarray:
         """(pelvis x, z, pelvis pitch, lumbar pitch) of the start pose in the soles' frame."""
         self._model.skeleton.setPositions(start)
-        pelvis = self._model.pelvis.getWorldTransform()
+        pelvis = self._model.pelvis.getTransform()
         rotation = rotation_z(-self._yaw_rad) @ pelvis.rotation()
         position = self._local(pelvis.translation())
         return np.array([position[0], position[2], np.arctan2(rotation[0, 2], rotation[2, 2]),
@@ -276,7 +276,7 @@ class Transition:
         else:
             standing = BipedWalker(self._model).initial_positions(0.0)
             self._model.skeleton.setPositions(standing)
-            bottoms = [self._model.soles[s].getWorldTransform().multiply([0.0, 0.0, BOTTOM_Z_M["sole"]]) for s in SIDES]
+            bottoms = [self._model.soles[s].getTransform().multiply([0.0, 0.0, BOTTOM_Z_M["sole"]]) for s in SIDES]
             pelvis = standing[3:6] - np.mean(bottoms, axis=0)
             stand = np.array([pelvis[0], pelvis[2], 0.0, standing[self._model.dof["lumbar_pitch"]]])
             arms = self._arm_angles(standing)

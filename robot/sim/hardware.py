@@ -213,7 +213,7 @@ class SensorHardware:
         spec, rng = self.spec, self._rng
         noise = self._scale * rng.standard_normal(self._scale.size)
         torso = self._robot.torso
-        rotation = torso.getWorldTransform().rotation()
+        rotation = torso.getTransform().rotation()
         velocity = self._imu_velocity_mps()
         acceleration = (velocity - self._velocity_mps) / self.time_step_s
         self._velocity_mps = velocity
@@ -245,7 +245,7 @@ class SensorHardware:
         Scan
             In the world, from the true head pose.
         """
-        return laser.scan(self._robot.head.getWorldTransform())
+        return laser.scan(self._robot.head.getTransform())
 
     def _imu_velocity_mps(self) -> np.ndarray:
         """The IMU point's (the torso frame origin's) linear velocity in the world [m/s]."""

@@ -34,7 +34,7 @@ def limb_loads(robot: Robot) -> dict[str, tuple[np.ndarray, float]]:
     loads = {}
     for name, body in robot.limb_ends().items():
         wrench = body.getParentJoint().getWrenchToChildBodyNode()  # [torque; force] in the end's frame
-        transform = body.getWorldTransform()
+        transform = body.getTransform()
         rotation = transform.rotation()
         torque = wrench[:3]
         force = wrench[3:] + rotation[2] * (body.getMass() * GRAVITY_MPS2)  # + R^T (0, 0, m g)
@@ -77,13 +77,13 @@ def measured_zmp(robot: Robot) -> np.ndarray:
 
 def torso_tilt_rad(robot: Robot) -> float:
     """Angle between the torso's up axis and the world's vertical [rad]."""
-    up = robot.torso.getWorldTransform().rotation()[:, 2]
+    up = robot.torso.getTransform().rotation()[:, 2]
     return float(np.arccos(np.clip(up[2], -1.0, 1.0)))
 
 
 def torso_pitch_roll_rad(robot: Robot) -> tuple[float, float]:
     """Torso pitch (forward positive) and roll (left side up positive) [rad]."""
-    up = robot.torso.getWorldTransform().rotation()[:, 2]
+    up = robot.torso.getTransform().rotation()[:, 2]
     return float(np.arctan2(up[0], up[2])), float(np.arctan2(-up[1], up[2]))
 
 
@@ -98,7 +98,7 @@ def torso_side_roll_rad(robot: Robot) -> float:
     vertical. The crawl turns slowly as its limbs slip, and levelling that
     phantom roll rolled the body over.
     """
-    return float(np.arcsin(np.clip(robot.torso.getWorldTransform().rotation()[2, 1], -1.0, 1.0)))
+    return float(np.arcsin(np.clip(robot.torso.getTransform().rotation()[2, 1], -1.0, 1.0)))
 
 
 def torso_heading_rad(robot: Robot) -> float:
@@ -107,7 +107,7 @@ def torso_heading_rad(robot: Robot) -> float:
     Read off the torso's left axis, which a pitch of the trunk leaves
     horizontal, so it holds for a trunk pitched far forward.
     """
-    left = robot.torso.getWorldTransform().rotation()[:, 1]
+    left = robot.torso.getTransform().rotation()[:, 1]
     return float(np.arctan2(-left[0], left[1]))
 
 
@@ -125,6 +125,6 @@ def limb_vertical_forces_n(robot: Robot) -> dict[str, float]:
     """
     loads = {}
     for name, body in robot.limb_ends().items():
-        force = body.getWorldTransform().rotation() @ body.getParentJoint().getWrenchToChildBodyNode()[3:]
+        force = body.getTransform().rotation() @ body.getParentJoint().getWrenchToChildBodyNode()[3:]
         loads[name] = max(float(force[2]) + body.getMass() * GRAVITY_MPS2, 0.0)
     return loads

@@ -152,7 +152,7 @@ class PoseRecorder:
             The simulated time [s], the log row's.
         """
         self._time_s.append(time_s)
-        self._transforms.append([body.getWorldTransform().matrix() for body in self._bodies])
+        self._transforms.append([body.getTransform().matrix() for body in self._bodies])
 
     def poses(self, terrain) -> Poses:
         """What has been recorded, with the boxes and ``terrain``'s solids.

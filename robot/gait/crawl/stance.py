@@ -13,11 +13,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from robot.gait.kinematics import (
     WRIST_ABOVE_HAND_M,
     arm_inverse_kinematics,
+    heading_pitch_rotation_vector,
     leg_inverse_kinematics,
     rotation_y,
     rotation_z,
@@ -292,7 +292,7 @@ def _generalised_positions(robot: Robot, targets: np.ndarray, pelvis_m, pitch_ra
     """
     q = np.zeros(robot.skeleton.getNumDofs())
     q[sorted(robot.dof.values())] = targets
-    q[:3] = Rotation.from_matrix(rotation_z(heading_rad) @ rotation_y(pitch_rad)).as_rotvec()
+    q[:3] = heading_pitch_rotation_vector(heading_rad, pitch_rad)
     q[3:6] = pelvis_m
     return q
 
