@@ -2,11 +2,13 @@
 
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from robot.gait.kinematics import (
     LEGS,
+    heading_pitch_rotation_vector,
     hip_position_m,
     knee_for_pelvis_height_rad,
     leg_forward_kinematics,
@@ -138,3 +140,21 @@ def test_the_walk_at_top_speed_stays_in_the_legs_reach():
             reached, _ = leg_forward_kinematics(leg, pelvis, np.eye(3), joints)
             np.testing.assert_allclose(reached, foot.position_m, atol=1e-12)
     assert ref.phase == "standing"
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.floats(-7.0, 7.0), st.floats(-4.0, 4.0))
+def test_heading_pitch_rotation_vector_is_the_matrix_rotation(heading, pitch):
+    """The closed form is the rotation of Rz(heading) Ry(pitch), with an angle in [0, pi] as scipy gives it."""
+    matrix = rotation_z(heading) @ rotation_y(pitch)
+    vector = heading_pitch_rotation_vector(heading, pitch)
+    assert np.linalg.norm(vector) <= np.pi + 1e-12
+    np.testing.assert_allclose(Rotation.from_rotvec(vector).as_matrix(), matrix, atol=1e-14)
+    expected = Rotation.from_matrix(matrix).as_rotvec()
+    if np.linalg.norm(expected) < np.pi - 1e-6:  # at pi, v and -v are the same rotation
+        np.testing.assert_allclose(vector, expected, atol=1e-14)
+
+
+def test_heading_pitch_rotation_vector_of_no_turn_is_zero():
+    assert np.array_equal(heading_pitch_rotation_vector(0.0, 0.0), np.zeros(3))
+    np.testing.assert_allclose(heading_pitch_rotation_vector(2 * np.pi, 0.0), np.zeros(3), atol=1e-15)  # a full turn

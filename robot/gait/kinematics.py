@@ -81,12 +81,19 @@ def heading_pitch_rotation_vector(heading_rad: float, pitch_rad: float) -> np.nd
     return vector * (2.0 * math.atan2(sine, w) / sine)
 
 
+#: Each hip joint from the pelvis centre, in the pelvis frame [m].
+_HIP_IN_PELVIS_M = {"left": np.array([0.0, HIP_OFFSET_Y_M, -HIP_DROP_M]),
+                    "right": np.array([0.0, -HIP_OFFSET_Y_M, -HIP_DROP_M])}
+#: The ankle from the sole's bottom centre, in the sole frame [m].
+_ANKLE_IN_SOLE_M = np.array([0.0, 0.0, ANKLE_HEIGHT_M])
+
+
 def hip_position_m(leg: str, pelvis_position_m, pelvis_rotation) -> np.ndarray:
     """Where the hip joint of ``leg`` is in the world."""
-    side = {"left": 1.0, "right": -1.0}.get(leg)
-    if side is None:
+    offset_m = _HIP_IN_PELVIS_M.get(leg)
+    if offset_m is None:
         raise ValueError(f"leg: must be one of {LEGS}, got {leg!r}")
-    return np.asarray(pelvis_position_m) + np.asarray(pelvis_rotation) @ [0.0, side * HIP_OFFSET_Y_M, -HIP_DROP_M]
+    return np.asarray(pelvis_position_m) + np.asarray(pelvis_rotation) @ offset_m
 
 
 def leg_forward_kinematics(leg: str, pelvis_position_m, pelvis_rotation, joint_angles_rad):
@@ -136,9 +143,9 @@ def leg_inverse_kinematics(leg: str, pelvis_position_m, pelvis_rotation, sole_po
     True
     """
     sole_rotation = np.asarray(sole_rotation)
-    ankle = np.asarray(sole_position_m) + sole_rotation @ [0.0, 0.0, ANKLE_HEIGHT_M]
+    ankle = np.asarray(sole_position_m) + sole_rotation @ _ANKLE_IN_SOLE_M
     to_hip = sole_rotation.T @ (hip_position_m(leg, pelvis_position_m, pelvis_rotation) - ankle)  # sole frame
-    distance = float(np.linalg.norm(to_hip))
+    distance = math.sqrt(to_hip @ to_hip)
     l1, l2 = THIGH_LENGTH_M, SHANK_LENGTH_M
     if not clamp and not abs(l1 - l2) < distance <= l1 + l2 + _REACH_TOLERANCE_M:
         raise ValueError(

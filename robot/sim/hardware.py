@@ -43,6 +43,7 @@ from robot.sim.world import GRAVITY_MPS2
 
 _DEG = math.pi / 180.0
 _G_MPS2 = 9.80665  # standard gravity, the unit "g" of the accelerometer's datasheet
+_GRAVITY_UP_MPS2 = np.array([0.0, 0.0, GRAVITY_MPS2])  # what an accelerometer at rest reads, in the world
 
 
 @dataclass(frozen=True)
@@ -219,7 +220,7 @@ class SensorHardware:
         self._velocity_mps = velocity
         self.gyro_bias_rad_s = self.gyro_bias_rad_s + self._walk_rad_s * rng.standard_normal(3)
         gyro = rotation.T @ torso.getAngularVelocity() + self.gyro_bias_rad_s + noise[:3]
-        accel = rotation.T @ (acceleration + [0.0, 0.0, GRAVITY_MPS2]) + self.accel_bias_mps2 + noise[3:6]
+        accel = rotation.T @ (acceleration + _GRAVITY_UP_MPS2) + self.accel_bias_mps2 + noise[3:6]
         ends = 6 + 6 * len(self._welds)
         wrenches = np.array([weld.getWrenchToChildBodyNode() for weld in self._welds]) + noise[6:ends].reshape(-1, 6)
         angles = self._robot.skeleton.getPositions()[self._actuated] + noise[ends:]
