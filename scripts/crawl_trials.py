@@ -18,6 +18,7 @@ import time
 import numpy as np
 
 from falling_risk.cli import Command, positive_float, run_standalone
+from falling_risk.errors import InvalidInputError
 from falling_risk.progress import progress
 from robot.episode.falls import FallDetector
 from robot.episode.observe import attach_sensing
@@ -31,10 +32,10 @@ from robot.sim.world import Simulation, placed
 COURSES = {
     "flat": lambda seed: Course("flat", (Flat(3.0),), goal_m=3.0),
     "steps": lambda seed: Course("steps", (Flat(0.8), Steps((0.05, -0.05), (0.3, 0.3)), Flat(1.0)), goal_m=2.4),
-    "rough": lambda seed: Course("rough", (Flat(0.5), RoughGround(1.5, height_range_m=(0.008, 0.012),
+    "rough": lambda seed: Course("rough", (Flat(0.8), RoughGround(1.5, height_range_m=(0.008, 0.012),
                                                                     size_range_m=(0.10, 0.25),
                                                                     density_per_m2=20.0, seed=seed), Flat(1.0)),
-                                 goal_m=3.0),
+                                 goal_m=3.3),
 }
 
 
@@ -54,6 +55,8 @@ def trial(course: str, speed_mps: float, seed: int = 0, distance_m: float = 2.5,
     q = stance_positions(sim.robot, start_stance, [0.0, 0.0, float(terrain.height_at(0.0, 0.0)) + 0.001])
     start = placed(q, rng.uniform(-0.2, 0.2), [*rng.uniform(-0.05, 0.05, 2), 0.0])
     sim.robot.skeleton.setPositions(start)
+    if inside := sim.bodies_in_terrain():
+        raise InvalidInputError(f"{course} seed {seed}: the start pose puts {', '.join(inside)} inside the terrain")
     _, sensed = attach_sensing(sim, start, rng=rng)  # the walker sees the sensors through the estimate
     walker = CrawlWalker.from_robot(build_robot(), sensed, speed_mps=speed_mps, **walker_kwargs)
     detector = FallDetector()

@@ -6,9 +6,9 @@ import pytest
 from robot.episode.falls import FallDetector
 from robot.episode.measurements import support_shift_m
 from robot.sim.body import standing_positions
-from robot.sim.course import load_course
+from robot.sim.course import Course, load_course
 from robot.sim.sensors import BOTTOM_Z_M, measured_zmp, sole_loads, torso_rate_rad_s, torso_tilt_rad
-from robot.sim.terrain import build_skeleton
+from robot.sim.terrain import Flat, Steps, build_skeleton
 from robot.sim.world import Push, Simulation
 
 
@@ -90,3 +90,16 @@ def test_the_support_shift_keeps_the_frame_of_the_feet_when_the_solver_unloads_b
     assert np.allclose(support_shift_m(soles, planned, loaded), [1.0, 0.5])
     unloaded = {"left_sole": (None, 0.0), "right_sole": (None, 0.0)}  # one 1 ms step of the contact solver
     assert np.allclose(support_shift_m(soles, planned, unloaded), [1.0, 0.5])
+
+
+def test_a_start_pose_inside_the_terrain_names_the_bodies_in_it():
+    """Standing 1 mm above flat ground nothing is in the terrain; moved onto the edge of a 20 mm step, both soles are."""
+    sim, _ = standing_simulation()
+    assert sim.bodies_in_terrain() == []
+    course = Course("a step under the toes", (Flat(0.05), Steps((0.02,), (0.5,))), goal_m=0.55)
+    on_step = Simulation([build_skeleton(course.terrain())])
+    q = standing_positions(on_step.robot)
+    q[3] += 0.1  # the soles' front halves over the step, which begins 5 cm ahead
+    q[5] += 0.001
+    on_step.robot.skeleton.setPositions(q)
+    assert on_step.bodies_in_terrain() == ["left_sole", "right_sole"]

@@ -237,6 +237,36 @@ class Simulation:
         for listener in self.after_step:
             listener(self.time_s)
 
+    def bodies_in_terrain(self, depth_m: float = 5e-4) -> list[str]:
+        """The robot's bodies that reach into the terrain by more than ``depth_m`` in the pose set now.
+
+        For checking a start pose before the first step: a limb end placed
+        inside a box (the terrain under it is not the ground the pose was
+        made for) is thrown out of it by the contact solver in one step, or
+        held in it, and what follows is no walk of the robot's.
+
+        Parameters
+        ----------
+        depth_m : float
+            The penetration [m] tolerated.
+
+        Returns
+        -------
+        list of str
+            Sorted body names (a pad reported as its limb end); empty when the pose is clear.
+        """
+        solver = self.world.getConstraintSolver()
+        result = dart.collision.CollisionResult()
+        solver.getCollisionGroup().collide(solver.getCollisionOption(), result)
+        inside = set()
+        for i in range(result.getNumContacts()):
+            contact = result.getContact(i)
+            names = [o.getShapeFrame().getBodyNode().getName()
+                     for o in (contact.collisionObject1, contact.collisionObject2)]
+            if contact.penetrationDepth > depth_m and any(n in self.terrain_bodies for n in names):
+                inside.update(self.robot.limb_end_of(n) for n in names if n in self.robot_bodies)
+        return sorted(inside)
+
     def contacts(self) -> list[tuple[str, str]]:
         """Body-name pairs in contact after the last step (robot or terrain bodies).
 
