@@ -15,7 +15,13 @@ import pandas as pd
 import pytest
 
 from falling_risk.bundled import bundled_path
-from learning.campaign.conditions import CampaignConfig, InvalidCampaignError, episode_conditions, load_campaign_config
+from learning.campaign.conditions import (
+    START_CLEARANCE_M,
+    CampaignConfig,
+    InvalidCampaignError,
+    episode_conditions,
+    load_campaign_config,
+)
 from learning.campaign.runner import (
     MANIFEST,
     CampaignMismatchError,
@@ -25,6 +31,7 @@ from learning.campaign.runner import (
     run_campaign,
     run_conditions,
 )
+from robot.episode.runner import start_front_m
 
 ROOT = Path(__file__).resolve().parents[1]
 #: Six 1 s episodes, two to a batch: three batch files.
@@ -72,6 +79,7 @@ def test_the_tiny_campaign_draws_every_terrain_both_gaits_speed_changes_and_push
         low, high = SHORT.values[f"speed.{c.gait}_mps"]
         assert low <= c.speed(0.0) <= high and low <= c.speed(10.0) <= high
         assert 0.5 <= c.course.segments[0].friction <= 1.0
+        assert c.course.segments[0].length_m >= start_front_m(c.gait) + START_CLEARANCE_M  # the start is on the lead
 
 
 @pytest.mark.parametrize("change, message", [

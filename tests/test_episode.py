@@ -6,9 +6,11 @@ import pytest
 from falling_risk.cli import main
 from robot.episode.measurements import MEASUREMENTS
 from robot.episode.observe import mean_errors
-from robot.episode.runner import EpisodeConfig, InvalidEpisodeError, run_episode
+from robot.episode.runner import EpisodeConfig, InvalidEpisodeError, run_episode, start_front_m
 from robot.gait.switcher import GaitSwitcher
 from robot.sim.body import build_robot
+from robot.sim.course import Course
+from robot.sim.terrain import Flat, Steps
 from robot.sim.world import Push
 
 SHORT = EpisodeConfig(course="flat", speed_mps=0.08, seed=3, duration_s=4.0)
@@ -122,3 +124,12 @@ def test_the_same_seed_gives_the_same_crawl_whatever_the_hash_seed():
     outputs = {subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                               env={**os.environ, "PYTHONHASHSEED": seed}).stdout for seed in ("1", "2", "3")}
     assert len(outputs) == 1, outputs
+
+
+def test_an_episode_that_would_start_with_a_limb_inside_the_terrain_is_refused():
+    """On all fours the hands reach start_front_m ahead: a 30 mm step 0.3 m ahead is under them."""
+    course = Course("a step under the hands", (Flat(0.3), Steps((0.03,), (0.5,))), goal_m=0.8)
+    assert 0.3 < start_front_m("quadruped") and start_front_m("biped") < 0.3
+    with pytest.raises(InvalidEpisodeError, match="quadruped's start pose puts .*left_hand.* inside the terrain"):
+        run_episode(EpisodeConfig(course=course, gait="quadruped", speed_mps=0.025, duration_s=0.1))
+    assert run_episode(EpisodeConfig(course=course, gait="biped", speed_mps=0.04, duration_s=0.1)).summary["time_s"] > 0

@@ -1,7 +1,8 @@
 """The conditions of a campaign's episodes: seeded distributions from a TOML file.
 
 A campaign config (``data/campaigns/default.toml`` documents every key)
-describes a distribution of episode conditions: the course (a flat lead, one
+describes a distribution of episode conditions: the course (a flat lead, at
+least 2 cm longer than the robot's start pose reaches for the gait drawn, one
 terrain segment of a kind drawn by weight, a flat run-out, one friction for
 all of it), the gait, the commanded speed (with, by chance, one change of
 speed within the episode), pushes on the torso (how many, how hard, which
@@ -38,7 +39,7 @@ import numpy as np
 from falling_risk.bundled import bundled_names, toml_file
 from falling_risk.errors import InvalidInputError
 from robot.episode.measurements import SensorNoise
-from robot.episode.runner import EpisodeConfig
+from robot.episode.runner import EpisodeConfig, start_front_m
 from robot.gait.switcher import MAX_SPEED_MPS
 from robot.sim.body import BodyErrors, build_robot
 from robot.sim.course import Course
@@ -51,6 +52,8 @@ TERRAINS = ("flat", "rough", "bumps", "steps", "slope")
 ROUGH_WIDTH_M = RoughGround.width_m
 #: Index of each part's generator, the third number of its seed.
 _COURSE, _MOTION, _PUSHES, _NOISE, _MODEL = range(5)
+#: Flat ground the lead keeps beyond the robot's limb ends as it starts [m] (``robot.episode.runner.start_front_m``).
+START_CLEARANCE_M = 0.02
 
 # kind, default (None: required); kinds: text, seed (int >= 0), count (int >= 1), seconds (> 0),
 # range (a number or [low, high], >= 0), positive (a range > 0), signed (a range, any sign),
@@ -534,23 +537,23 @@ def episode_conditions(config: CampaignConfig, episode: int) -> Conditions:
     if not (0 <= episode < config.episodes):
         raise ValueError(f"episode: expected an index in [0, {config.episodes}), got {episode!r}")
     v = config.values
+    motion = _generator(config, episode, _MOTION)
+    gait = _choice(motion, v["gait"])
     rng = _generator(config, episode, _COURSE)
     seed = int(rng.integers(2**31))
     friction = _uniform(rng, v["course.friction"])
     kind = _choice(rng, v["course.terrain"])
+    lead_m = max(_uniform(rng, v["course.lead_m"]), start_front_m(gait) + START_CLEARANCE_M)
     try:
-        segments = (Flat(_uniform(rng, v["course.lead_m"]), friction=friction),
-                    _terrain(v, rng, kind, friction, seed),
+        segments = (Flat(lead_m, friction=friction), _terrain(v, rng, kind, friction, seed),
                     Flat(_uniform(rng, v["course.tail_m"]), friction=friction))
     except InvalidTerrainError as error:
         raise InvalidCampaignError(f"episode {episode}: course.{kind}: {error}") from None
     course = Course(f"{v['name']}-{episode}", segments, goal_m=sum(s.length_m for s in segments),
                     description=f"episode {episode} of campaign {v['name']!r}")
-    rng = _generator(config, episode, _MOTION)
-    gait = _choice(rng, v["gait"])
-    before, after = _uniform(rng, v[f"speed.{gait}_mps"]), _uniform(rng, v[f"speed.{gait}_mps"])
-    at_s = _uniform(rng, v["speed.change_at_s"])
-    changes = bool(rng.random() < v["speed.change_probability"])
+    before, after = _uniform(motion, v[f"speed.{gait}_mps"]), _uniform(motion, v[f"speed.{gait}_mps"])
+    at_s = _uniform(motion, v["speed.change_at_s"])
+    changes = bool(motion.random() < v["speed.change_probability"])
     speed = SpeedChange(before, after, at_s) if changes else SpeedChange(before, before)
     rng = _generator(config, episode, _PUSHES)
     pushes = []

@@ -22,6 +22,7 @@ as parquet and a plot of COG, ZMP, speed and x1..x6 against time
 from __future__ import annotations
 
 import dataclasses
+import functools
 import time
 from dataclasses import dataclass, field
 from typing import Callable
@@ -188,6 +189,34 @@ def reseeded(course: Course, seed: int) -> Course:
     return dataclasses.replace(course, segments=tuple(segments))
 
 
+@functools.lru_cache(maxsize=None)
+def start_front_m(gait: str) -> float:
+    """How far ahead of a course's start [m] the robot standing there to set off in ``gait`` reaches.
+
+    The front of its limb ends' boxes in the episode's start pose: the
+    course's first segment must begin beyond it (an episode that starts with
+    a limb inside the terrain is refused).
+
+    Parameters
+    ----------
+    gait : {"biped", "quadruped"}
+
+    Returns
+    -------
+    float
+        0.08 m on the soles, 0.46 m on all fours.
+    """
+    model = build_robot()
+    model.skeleton.setPositions(GaitSwitcher(build_robot(), check_gait(gait)).initial_positions())
+    front = -np.inf
+    for body in model.limb_ends().values():
+        half = np.asarray(body.getShapeNode(0).getShape().getSize()) / 2
+        corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * half
+        box = body.getShapeNode(0).getRelativeTransform().matrix() @ np.c_[corners, np.ones(8)].T
+        front = max(front, float((body.getTransform().matrix() @ box)[0].max()))
+    return front
+
+
 def run_episode(config: EpisodeConfig, policy=None, progress: bool = False) -> Episode:
     """Simulate one episode: every physics step, and the controller, sensors and laser at their periods.
 
@@ -263,6 +292,10 @@ class _Run:
         self.motion = GaitSwitcher(build_robot(), config.gait, transition_s=config.transition_s)
         start = self.motion.initial_positions(ground_z_m=float(self.terrain.height_at(0.0, 0.0)) + 0.001)
         self.robot.skeleton.setPositions(start)
+        if inside := self.sim.bodies_in_terrain():
+            raise InvalidEpisodeError(
+                f"course {course.name!r}: the {config.gait}'s start pose puts {', '.join(inside)} inside the terrain; "
+                f"its first segment must begin beyond {start_front_m(config.gait):.2f} m")
         rng = np.random.default_rng(config.seed)
         self.hardware, estimator = attach_sensing(self.sim, start, config.sensors, rng)
         self.senses = Senses(ground, estimator, config.noise, config.laser_noise_m, rng)
