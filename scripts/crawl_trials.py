@@ -5,7 +5,9 @@ against the crawl's planned torso tilt. One process, one episode at a time.
 By default the robot starts in the transitions' default stance and crawls
 in the splayed one, as the gait switcher runs it. The seed draws the start
 (heading within 0.2 rad of the course's, 5 cm of place either way) and, on
-rough ground, the boxes. Run ``python scripts/crawl_trials.py --help``.
+rough ground, the boxes. The laser scans every 100 ms, as in an episode,
+and the crawl keeps its footholds clear of the step edges it shows
+(``--blind``: it does not). Run ``python scripts/crawl_trials.py --help``.
 """
 
 from __future__ import annotations
@@ -21,7 +23,8 @@ from falling_risk.cli import Command, positive_float, run_standalone
 from falling_risk.errors import InvalidInputError
 from falling_risk.progress import progress
 from robot.episode.falls import FallDetector
-from robot.episode.observe import attach_sensing
+from robot.episode.measurements import SensorNoise
+from robot.episode.observe import Senses, attach_sensing
 from robot.gait.crawl import SPLAYED_STANCE, CrawlStance, CrawlWalker, stance_positions
 from robot.sim.body import build_robot
 from robot.sim.course import Course
@@ -42,14 +45,19 @@ COURSES = {
 STANCES = {"default": CrawlStance(), "splayed": SPLAYED_STANCE}
 
 
+#: Every how many physics steps (1 ms) the laser scans: the episodes' 100 ms.
+LASER_STEPS = 100
+
+
 def trial(course: str, speed_mps: float, seed: int = 0, distance_m: float = 2.5, max_s: float | None = None,
-          **walker_kwargs) -> dict:
+          blind: bool = False, **walker_kwargs) -> dict:
     """Crawl ``distance_m`` (COG) on ``course``; a summary of outcome, attitude, loads and COG tracking.
 
-    ``walker_kwargs`` go to :class:`CrawlWalker`.
+    ``blind`` gives the walker no laser scans; ``walker_kwargs`` go to :class:`CrawlWalker`.
     """
     terrain = COURSES[course](seed).terrain()
-    sim = Simulation([build_skeleton(terrain)])
+    ground = build_skeleton(terrain)
+    sim = Simulation([ground])
     rng = np.random.default_rng(seed)
     start_stance = walker_kwargs.get("start_stance") or walker_kwargs.get("stance", CrawlStance())
     q = stance_positions(sim.robot, start_stance, [0.0, 0.0, float(terrain.height_at(0.0, 0.0)) + 0.001])
@@ -57,13 +65,16 @@ def trial(course: str, speed_mps: float, seed: int = 0, distance_m: float = 2.5,
     sim.robot.skeleton.setPositions(start)
     if inside := sim.bodies_in_terrain():
         raise InvalidInputError(f"{course} seed {seed}: the start pose puts {', '.join(inside)} inside the terrain")
-    _, sensed = attach_sensing(sim, start, rng=rng)  # the walker sees the sensors through the estimate
+    hardware, sensed = attach_sensing(sim, start, rng=rng)  # the walker sees the sensors through the estimate
+    senses = Senses(ground, sensed, SensorNoise(), 0.0, rng)  # the laser, its scans placed from the estimate
     walker = CrawlWalker.from_robot(build_robot(), sensed, speed_mps=speed_mps, **walker_kwargs)
     detector = FallDetector()
     max_s = max_s or 1.3 * distance_m / speed_mps + 10.0
     start_x = sim.robot.skeleton.getCOM()[0]
     rows, event, outcome, wall = [], None, "timeout", time.perf_counter()
     for k in range(round(max_s / sim.time_step_s)):
+        if k % LASER_STEPS == 0 and not blind:
+            walker.see(senses.placed_scan(hardware.laser_scan(senses.laser)))
         if k % 2 == 0:
             targets, rates, reference = walker.targets(sim.time_s, sensed)
         sim.step(targets, rates)
@@ -109,13 +120,15 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="simulated time limit [s] (default: 1.3 x distance / speed + 10 s)")
     parser.add_argument("--stance", choices=sorted(STANCES), default="splayed", help="the stance it crawls in")
     parser.add_argument("--start-stance", choices=sorted(STANCES), default="default", help="the stance it starts in")
+    parser.add_argument("--blind", action="store_true", help="no laser: footholds as planned, edges or not")
 
 
 def _run(args: argparse.Namespace) -> None:
     for seed in progress(args.seeds, unit="trial", enabled=args.verbosity >= 0):
-        result = trial(args.course, args.speed, seed, args.distance, args.max_s, stance=STANCES[args.stance],
-                       start_stance=STANCES[args.start_stance])
-        print(json.dumps(result | {"stance": args.stance, "start_stance": args.start_stance}), flush=True)
+        result = trial(args.course, args.speed, seed, args.distance, args.max_s, args.blind,
+                       stance=STANCES[args.stance], start_stance=STANCES[args.start_stance])
+        print(json.dumps(result | {"stance": args.stance, "start_stance": args.start_stance, "blind": args.blind}),
+              flush=True)
 
 
 COMMAND = Command("crawl_trials", __doc__.splitlines()[0], _add_arguments, _run,

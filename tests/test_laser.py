@@ -2,14 +2,15 @@
 
 import math
 import time
+from dataclasses import replace
 
 import dartpy as dart
 import numpy as np
 import pytest
 
 from robot.sim import body_spec as spec
-from robot.sim.course import load_course
-from robot.sim.laser import LaserRangeFinder, sensor_pose, terrain_ahead
+from robot.sim.course import load_course, paper_cushions
+from robot.sim.laser import LaserRangeFinder, sensor_pose, step_edges_x_m, terrain_ahead
 from robot.sim.terrain import Flat, RoughGround, Slope, Steps, Terrain, build_skeleton
 
 LASER_HEIGHT_M = spec.standing_height_m() - spec.HEAD.size_m[2] / 2  # the head's centre, standing
@@ -167,3 +168,26 @@ def test_one_scan_is_fast():
         times.append(time.perf_counter() - start)
     print(f"one 667-beam scan plus x5/x6 at {AHEAD_M.size} positions: {1e3 * np.median(times):.2f} ms")
     assert np.median(times) < 0.05
+
+
+CRAWL_HEAD = (0.55, 1.05)  # about the crawl's head: height [m] and the torso's 1.05 rad forward pitch
+
+
+@pytest.mark.parametrize("height_m, pitch_rad", [(LASER_HEIGHT_M, 0.0), CRAWL_HEAD])
+def test_step_edges_are_found_where_the_paper_steps_are(height_m, pitch_rad):
+    _, laser = _laser([Flat(0.8), Steps((0.05, -0.05), (0.3, 0.3)), Flat(1.0)])
+    errors = []
+    for robot_x in np.arange(0.0, 0.75, 0.05):
+        edges = step_edges_x_m(laser.scan(sensor_pose([robot_x, 0.0, height_m], pitch_rad)))
+        assert len(edges) == 2, (robot_x, edges)  # the up edge and the down edge, nothing else
+        errors += (edges - [0.8, 1.1]).tolist()
+    assert np.median(np.abs(errors)) < 0.01
+    assert np.max(np.abs(errors)) < 0.04  # docs/simulation.md: about 1 cm, 3.5 cm at worst
+
+
+@pytest.mark.parametrize("seed", range(5))
+@pytest.mark.parametrize("height_m, pitch_rad", [(LASER_HEIGHT_M, 0.0), CRAWL_HEAD])
+def test_flat_ground_and_the_paper_cushions_show_no_step_edge(seed, height_m, pitch_rad):
+    _, laser = _laser([Flat(0.8), replace(paper_cushions(), seed=seed), Flat(1.0)])
+    for robot_x in np.arange(0.0, 1.6, 0.1):
+        assert step_edges_x_m(laser.scan(sensor_pose([robot_x, 0.0, height_m], pitch_rad))).size == 0, robot_x

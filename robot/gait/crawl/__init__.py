@@ -1,6 +1,6 @@
 """The quadruped crawl: the paper's intermittent crawl on the robot's soles and hands, the trunk pitched forward.
 
-Four modules, split by what changes together:
+Five modules, split by what changes together:
 
 :mod:`~robot.gait.crawl.stance`
     Limb names, the stances (:class:`CrawlStance`, :data:`SPLAYED_STANCE`)
@@ -8,6 +8,8 @@ Four modules, split by what changes together:
 :mod:`~robot.gait.crawl.controllers`
     The feedback loops on the planned limb heights and heading: limb loads,
     attitude, ground, heading, touch-down.
+:mod:`~robot.gait.crawl.footholds`
+    The step edges the laser has shown, and footholds clear of them.
 :mod:`~robot.gait.crawl.phases` and :mod:`~robot.gait.crawl.walker`
     The cycle's phases and their timing, and :class:`CrawlWalker`, which
     plans them and composes the loops.

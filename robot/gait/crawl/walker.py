@@ -25,6 +25,7 @@ from robot.gait.crawl.controllers import (
     TouchDown,
     turned_plan,
 )
+from robot.gait.crawl.footholds import EdgeMap, clear_of_edges, footprint_half_length_m
 from robot.gait.crawl.phases import (
     CYCLE,
     MOVE_SHARE,
@@ -51,7 +52,9 @@ from robot.gait.crawl.stance import (
     whole_body_targets,
 )
 from robot.gait.kinematics import rotation_z
+from robot.sim import body_spec
 from robot.sim.body import SIDES, Robot
+from robot.sim.laser import Scan, step_edges_x_m
 
 
 @dataclass(frozen=True)
@@ -198,6 +201,13 @@ class CrawlWalker:
     level_tolerance_m : float
         A stop waits until the four limbs stand within this of one height:
         the transitions that follow a stop need level ground.
+    edge_margin_m, max_extension_m : float
+        A limb lands with its footprint at least ``edge_margin_m`` from every
+        step edge the laser has shown it (:meth:`see`), its step lengthened
+        by at most ``max_extension_m`` or shortened, whichever is nearer
+        (:func:`~robot.gait.crawl.footholds.clear_of_edges`). The margin
+        covers the edge's error in a scan (about 1 cm, 3.5 cm at worst at the
+        crawl's head height: docs/simulation.md).
     """
 
     #: The default stride [m]; a decision point comes every half stride.
@@ -215,7 +225,8 @@ class CrawlWalker:
                  search_speed_mps: float = 0.05, search_depth_m: float = 0.08, body_filter_s: float = 0.5,
                  attitude_return_s: float = 5.0, heading_rad: float = 0.0, course_heading_rad: float = 0.0,
                  max_turn_rad: float = 0.05, heading_filter_s: float = 1.0, stance_change_move_s: float = 1.5,
-                 stance_change_pace_mps: float = 0.025, level_tolerance_m: float = 0.015):
+                 stance_change_pace_mps: float = 0.025, level_tolerance_m: float = 0.015,
+                 edge_margin_m: float = 0.02, max_extension_m: float = 0.04):
         self.robot = robot
         self.stride_m = stride_m
         self.min_cycle_s = min_cycle_s
@@ -228,6 +239,8 @@ class CrawlWalker:
         self.origin_m = np.asarray(origin_m, dtype=float)
         self.stance_change_move_s, self.stance_change_pace_mps = stance_change_move_s, stance_change_pace_mps
         self.level_tolerance_m = level_tolerance_m
+        self.edge_margin_m, self.max_extension_m = edge_margin_m, max_extension_m
+        self.edges = EdgeMap()  #: the step edges the laser has shown
         # the feedback loops (robot.gait.crawl.controllers)
         self.loads = LoadControl(force_gain_m_per_n_s, force_filter_s, robot.skeleton.getMass() * GRAVITY_MPS2)
         self.attitude = AttitudeControl(attitude_return_s)
@@ -246,6 +259,9 @@ class CrawlWalker:
         self._cog_offset_m = heading @ stance_cog_offset_m(start)  # COG minus pelvis, of the model in the target pose
         self._body = BodyModel()  # posed in the joint targets: the COG it predicts, the trunk of each stance
         self._ends = {limb: self.origin_m + heading @ end for limb, end in start.limb_ends_m().items()}
+        #: limb -> how far [m, along the heading] its foothold was moved off an edge: the next move of its partner
+        #: steps from where the limb would have stood
+        self._foothold_shift_m = dict.fromkeys(LIMBS, 0.0)
         self._sole_stance = dict.fromkeys(SIDES, start)  # side -> the stance whose place that sole stands in
         self._sole_yaw_rad = dict.fromkeys(SIDES, start.sole_yaw_rad)
         self._pelvis_m = self.origin_m + heading @ [start.pelvis_m[0], 0.0, start.pelvis_m[1]]
@@ -343,6 +359,19 @@ class CrawlWalker:
         """The stance the crawl has been asked to move in: :attr:`stance`, or the one :meth:`change_stance` gave."""
         return self._next_stance or self.stance
 
+    def see(self, scan: Scan) -> None:
+        """Take the step edges of a laser scan for the footholds to come: they replace the edges of the ground
+        it covers (:class:`~robot.gait.crawl.footholds.EdgeMap`).
+
+        Parameters
+        ----------
+        scan : robot.sim.laser.Scan
+            Placed in the estimate's frame, the plan's.
+        """
+        hits_x = scan.hits_m[:, 0]
+        if hits_x.size:
+            self.edges.see(step_edges_x_m(scan), float(hits_x.min()), float(hits_x.max()))
+
     def initial_positions(self, ground_z_m: float = 0.0) -> np.ndarray:
         """Generalised positions of the start stance (pelvis free joint included), ground at ``ground_z_m`` [m]."""
         return stance_positions(self.robot, self.start_stance,
@@ -435,7 +464,8 @@ class CrawlWalker:
             return
         self._step_index += 1
         limb = CYCLE[self._phase].removeprefix("move_")
-        self._move = _Move(limb, self._ends[limb].copy(), self._move_target(limb), self.stance)
+        target, self._foothold_shift_m[limb] = self._move_target(limb)
+        self._move = _Move(limb, self._ends[limb].copy(), target, self.stance)
         self._phase_start_s = time_s
         self._phase_duration_s = MOVE_SHARE * self._cycle_s()
         if self._move.is_sole and self._move.stance != self._sole_stance[self._move.side]:
@@ -487,25 +517,56 @@ class CrawlWalker:
             abs(ends[f"left_{kind}"][0] - ends[f"right_{kind}"][0]) < 1e-3 for kind in ("rear", "front"))
 
     # --- plans ---------------------------------------------------------------------------------
-    def _move_target(self, limb: str) -> np.ndarray:
-        """Where ``limb`` is carried (x, y): half a stride ahead of its partner, or beside it when closing to stand.
+    def _move_target(self, limb: str) -> tuple[np.ndarray, float]:
+        """Where ``limb`` is carried (x, y), and how far [m, along the heading] that is from where its partner
+        would have it.
 
-        A sole goes to its place in :attr:`stance`: its side offset from the
-        hands' middle, and as far behind the hands as that stance has it (a
-        sole may step back to it). Ahead and beside are along the trunk's heading.
+        Half a stride ahead of where its partner would stand but for an edge
+        (a sole: its place in :attr:`stance`, its side offset from the hands'
+        middle and as far behind the hands as that stance has it; it may step
+        back to it), moved clear of the edges :meth:`see` found; or, closing
+        to stand, beside its partner (which stands clear). Ahead and beside
+        are along the trunk's heading.
         """
         ends = self._in_heading_frame()
         side, kind = limb.split("_")
-        other = "right" if side == "left" else "left"
-        x = ends[f"{other}_{kind}"][0] + (0.0 if self._closing else self._stride_now_m() / 2)
+        partner = f"{'right' if side == 'left' else 'left'}_{kind}"
+        if self._closing:
+            x = ends[partner][0]
+        else:
+            x = ends[partner][0] - self._foothold_shift_m[partner] + self._stride_now_m() / 2
         y = ends[limb][1]
         if kind != "rear" or self._sole_stance[side] == self.stance:
             x = max(x, ends[limb][0])  # no step back, but to a place in another stance
         if kind == "rear":
-            x += self._sole_stance[other].hand_x_m - self.stance.hand_x_m
+            x += self._sole_stance[partner.split("_")[0]].hand_x_m - self.stance.hand_x_m
             middle_y = (ends["left_front"][1] + ends["right_front"][1]) / 2
             y = middle_y + (self.stance.sole_y_m if side == "left" else -self.stance.sole_y_m)
-        return rotate_xy(np.array([x, y]), self._heading_rad)
+        if self._closing:
+            return rotate_xy(np.array([x, y]), self._heading_rad), self._foothold_shift_m[partner]
+        shift = self._edge_shift_m(limb, x, y, ends[limb][0]) if self.edges.edges_x_m.size else 0.0
+        return rotate_xy(np.array([x + shift, y]), self._heading_rad), shift
+
+    def _edge_shift_m(self, limb: str, x: float, y: float, start_x: float) -> float:
+        """How far [m] along the heading the foothold (x, y) in the heading's frame moves clear of the edges.
+
+        The edges are lines across the world's x, the footprint the limb
+        end's box turned by its yaw (the trunk's heading, a sole's toes turned
+        out).
+        """
+        if limb.endswith("_rear"):  # the toes turn out: the left sole's yaw up, the right's down
+            turn = self.stance.sole_yaw_rad if limb.startswith("left") else -self.stance.sole_yaw_rad
+            size, yaw = body_spec.SOLE.size_m, self._heading_rad + turn
+        else:
+            size, yaw = body_spec.HAND.size_m, self._heading_rad
+        cos = math.cos(self._heading_rad)
+
+        def world_x(heading_x):
+            return rotate_xy(np.array([heading_x, y]), self._heading_rad)[0]
+
+        cleared = clear_of_edges(world_x(x), world_x(start_x), footprint_half_length_m(size, yaw),
+                                 self.edges.edges_x_m, self.edge_margin_m, self.max_extension_m * cos)
+        return (cleared - world_x(x)) / cos
 
     def _shift_target(self) -> np.ndarray:
         """Where the COG (x, y) goes in the shift planned now.
@@ -522,7 +583,7 @@ class CrawlWalker:
         side = CYCLE[(self._phase + 1) % len(CYCLE)].removeprefix("move_").split("_")[0]
         for limb in ends:
             if limb.startswith(side):
-                ends[limb] += (self._move_target(limb) - ends[limb]) / 2
+                ends[limb] += (self._move_target(limb)[0] - ends[limb]) / 2
         offset = np.array([self.cog_ahead_m, -self.sway_m if side == "left" else self.sway_m])
         return np.mean(list(ends.values()), axis=0) + rotate_xy(offset, self._heading_rad)
 
