@@ -5,9 +5,10 @@ against the crawl's planned torso tilt. One process, one episode at a time.
 By default the robot starts in the transitions' default stance and crawls
 in the splayed one, as the gait switcher runs it. The seed draws the start
 (heading within 0.2 rad of the course's, 5 cm of place either way) and, on
-rough ground, the boxes. The laser scans every 100 ms, as in an episode,
-and the crawl keeps its footholds clear of the step edges it shows
-(``--blind``: it does not). Run ``python scripts/crawl_trials.py --help``.
+rough ground, the boxes. With ``--avoid-edges`` the laser scans every
+100 ms, as in an episode, and the crawl keeps its footholds clear of the
+step edges it shows (``CrawlWalker.see``; the episodes do not, see
+docs/simulation.md). Run ``python scripts/crawl_trials.py --help``.
 """
 
 from __future__ import annotations
@@ -50,10 +51,10 @@ LASER_STEPS = 100
 
 
 def trial(course: str, speed_mps: float, seed: int = 0, distance_m: float = 2.5, max_s: float | None = None,
-          blind: bool = False, **walker_kwargs) -> dict:
+          avoid_edges: bool = False, **walker_kwargs) -> dict:
     """Crawl ``distance_m`` (COG) on ``course``; a summary of outcome, attitude, loads and COG tracking.
 
-    ``blind`` gives the walker no laser scans; ``walker_kwargs`` go to :class:`CrawlWalker`.
+    ``avoid_edges`` shows the walker a laser scan every 100 ms; ``walker_kwargs`` go to :class:`CrawlWalker`.
     """
     terrain = COURSES[course](seed).terrain()
     ground = build_skeleton(terrain)
@@ -73,7 +74,7 @@ def trial(course: str, speed_mps: float, seed: int = 0, distance_m: float = 2.5,
     start_x = sim.robot.skeleton.getCOM()[0]
     rows, event, outcome, wall = [], None, "timeout", time.perf_counter()
     for k in range(round(max_s / sim.time_step_s)):
-        if k % LASER_STEPS == 0 and not blind:
+        if k % LASER_STEPS == 0 and avoid_edges:
             walker.see(senses.placed_scan(hardware.laser_scan(senses.laser)))
         if k % 2 == 0:
             targets, rates, reference = walker.targets(sim.time_s, sensed)
@@ -120,14 +121,16 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="simulated time limit [s] (default: 1.3 x distance / speed + 10 s)")
     parser.add_argument("--stance", choices=sorted(STANCES), default="splayed", help="the stance it crawls in")
     parser.add_argument("--start-stance", choices=sorted(STANCES), default="default", help="the stance it starts in")
-    parser.add_argument("--blind", action="store_true", help="no laser: footholds as planned, edges or not")
+    parser.add_argument("--avoid-edges", action="store_true",
+                        help="show the crawl the laser's scans: footholds off the step edges")
 
 
 def _run(args: argparse.Namespace) -> None:
     for seed in progress(args.seeds, unit="trial", enabled=args.verbosity >= 0):
-        result = trial(args.course, args.speed, seed, args.distance, args.max_s, args.blind,
+        result = trial(args.course, args.speed, seed, args.distance, args.max_s, args.avoid_edges,
                        stance=STANCES[args.stance], start_stance=STANCES[args.start_stance])
-        print(json.dumps(result | {"stance": args.stance, "start_stance": args.start_stance, "blind": args.blind}),
+        print(json.dumps(result | {"stance": args.stance, "start_stance": args.start_stance,
+                                   "avoid_edges": args.avoid_edges}),
               flush=True)
 
 

@@ -316,11 +316,8 @@ class _Run:
     def observe(self, scan: bool) -> Observation:
         """The observe step (:meth:`robot.episode.observe.Senses.observe`), against the walker's reference; with
         ``scan`` the hardware casts a laser scan first."""
-        seen = self.senses.observe(self.motion, self.reference,
+        return self.senses.observe(self.motion, self.reference,
                                    self.hardware.laser_scan(self.senses.laser) if scan else None)
-        if scan:
-            self.motion.see(self.senses.view.scan)  # the scan as the robot placed it
-        return seen
 
     def end_check(self) -> bool:
         """True once the episode ends: a fall or a divergence read off the physics, or the COG past the goal."""

@@ -143,18 +143,6 @@ class GaitSwitcher:
         self.controller.set_speed(0.0)
         self.mode, self._next_gait = STOPPING, gait
 
-    def see(self, scan) -> None:
-        """Show the walker in use a laser scan: the crawl takes its step edges (:meth:`CrawlWalker.see`); the
-        biped and the transitions do not use it.
-
-        Parameters
-        ----------
-        scan : robot.sim.laser.Scan
-            Placed in the estimate's frame.
-        """
-        if isinstance(self.controller, CrawlWalker):
-            self.controller.see(scan)
-
     def targets(self, time_s: float, sensed):
         """(joint targets [rad], joint rates [rad/s], reference) of the controller in use.
 

@@ -11,6 +11,10 @@ shorter step, whichever is nearer.
 
 Edges are lines across the course (x = const, in the estimate's odometry
 frame), as the scan reads them: the robot is taken to move along +x.
+
+The footholds ignore the arms' reach, and the episodes do not use them
+(docs/simulation.md, *Footholds off the edges*): ``scripts/crawl_trials.py
+--avoid-edges`` does.
 """
 
 from __future__ import annotations
