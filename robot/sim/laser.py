@@ -231,13 +231,17 @@ def terrain_ahead(
     >>> (x6.round(3) + 0.0).tolist()  # flat, the step, less what the 10 mm quantum explains
     [0.0, 0.045]
     """
+    if smoothing_hits < 1 or smoothing_hits % 2 == 0:
+        raise ValueError(f"smoothing_hits: must be a positive odd number, got {smoothing_hits!r}")
     positions = np.atleast_1d(np.asarray(positions_x_m, dtype=float))
-    x, z, order, profile = _ground_profile(scan, smoothing_hits)
+    x, z, order = _sorted_hits(scan)
     slope = np.full(positions.shape, np.nan)
     step = np.full(positions.shape, np.nan)
     if len(x) < max(3, smoothing_hits):
         return slope, step
     half = smoothing_hits // 2
+    padded = np.pad(z, half, mode="edge")
+    profile = np.median(np.lib.stride_tricks.sliding_window_view(padded, smoothing_hits), axis=1)
     if subtract_reading_errors:  # a smoothed height is as uncertain as the least certain hit it was taken from
         padded = np.pad(scan.hit_height_errors_m[order], half, mode="edge")
         error = np.max(np.lib.stride_tricks.sliding_window_view(padded, smoothing_hits), axis=1)
@@ -275,12 +279,12 @@ def step_edges_x_m(scan: Scan, min_rise_m: float = 0.02, window_hits: int = 5, m
     ``window_hits`` before. A step is a run of neighbours whose rise is at
     least ``min_rise_m`` (of one sign), and its edge is where two
     neighbouring hits in the run differ most, at the upper of the two: the
-    top of a riser going up, the last hit on the upper level going down (the lower ground
-    beyond lies in its shadow). Edges closer than ``merge_m`` are one. The
-    default 20 mm is twice the 10 mm range quantum, which
-    alone spreads the profile of flat ground by at most 6.8 mm
-    (docs/simulation.md), so flat ground and the 8-12 mm cushions show no
-    edge, and the paper's 50 mm steps do.
+    top of a riser going up, the last hit on the upper level going down
+    (the lower ground beyond lies in its shadow). Edges closer than
+    ``merge_m`` are one. The default 20 mm is twice the 10 mm range
+    quantum, which alone spreads the profile of flat ground by at most
+    6.8 mm (docs/simulation.md), so flat ground and the 8-12 mm cushions
+    show no edge, and the paper's 50 mm steps do.
 
     Examples
     --------
@@ -295,9 +299,7 @@ def step_edges_x_m(scan: Scan, min_rise_m: float = 0.02, window_hits: int = 5, m
     """
     if window_hits < 1:
         raise ValueError(f"window_hits: must be at least 1, got {window_hits!r}")
-    hits = scan.hits_m
-    order = np.argsort(hits[:, 0], kind="stable")
-    x, z = hits[order, 0], hits[order, 2]
+    x, z, _ = _sorted_hits(scan)
     if len(x) < 2 * window_hits:
         return np.empty(0)
     medians = np.median(np.lib.stride_tricks.sliding_window_view(z, window_hits), axis=1)
@@ -308,7 +310,7 @@ def step_edges_x_m(scan: Scan, min_rise_m: float = 0.02, window_hits: int = 5, m
         if not run.size:
             continue
         sign = np.sign(rises[run[0]])
-        pairs = np.arange(max(run[0] + window_hits // 2, 0), min(run[-1] + window_hits + window_hits // 2, len(z) - 1))
+        pairs = np.arange(run[0] + window_hits // 2, min(run[-1] + window_hits + window_hits // 2, len(z) - 1))
         before = pairs[np.argmax(sign * (z[pairs + 1] - z[pairs]))]  # the largest jump between neighbours
         edge = float(x[before + 1] if sign > 0 else x[before])
         if edges and edge - edges[-1] < merge_m:  # one riser's hits, shuffled along x by the quantum
@@ -318,15 +320,8 @@ def step_edges_x_m(scan: Scan, min_rise_m: float = 0.02, window_hits: int = 5, m
     return np.array(edges)
 
 
-def _ground_profile(scan: Scan, smoothing_hits: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The scan's hits sorted by x: (x, height, the sorting order, the height median-smoothed over
-    ``smoothing_hits``)."""
-    if smoothing_hits < 1 or smoothing_hits % 2 == 0:
-        raise ValueError(f"smoothing_hits: must be a positive odd number, got {smoothing_hits!r}")
+def _sorted_hits(scan: Scan) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The scan's hits sorted by x: (x, height, the sorting order into :attr:`Scan.hits_m`)."""
     hits = scan.hits_m
     order = np.argsort(hits[:, 0], kind="stable")
-    x, z = hits[order, 0], hits[order, 2]
-    if len(x) < smoothing_hits:
-        return x, z, order, z
-    padded = np.pad(z, smoothing_hits // 2, mode="edge")
-    return x, z, order, np.median(np.lib.stride_tricks.sliding_window_view(padded, smoothing_hits), axis=1)
+    return hits[order, 0], hits[order, 2], order
