@@ -67,14 +67,14 @@ def trial(course: str, speed_mps: float, seed: int = 0, distance_m: float = 2.5,
     if inside := sim.bodies_in_terrain():
         raise InvalidInputError(f"{course} seed {seed}: the start pose puts {', '.join(inside)} inside the terrain")
     hardware, sensed = attach_sensing(sim, start, rng=rng)  # the walker sees the sensors through the estimate
-    senses = Senses(ground, sensed, SensorNoise(), 0.0, rng)  # the laser, its scans placed from the estimate
+    senses = Senses(ground, sensed, SensorNoise(), 0.0, rng) if avoid_edges else None  # the laser, placed scans
     walker = CrawlWalker.from_robot(build_robot(), sensed, speed_mps=speed_mps, **walker_kwargs)
     detector = FallDetector()
     max_s = max_s or 1.3 * distance_m / speed_mps + 10.0
     start_x = sim.robot.skeleton.getCOM()[0]
     rows, event, outcome, wall = [], None, "timeout", time.perf_counter()
     for k in range(round(max_s / sim.time_step_s)):
-        if k % LASER_STEPS == 0 and avoid_edges:
+        if senses is not None and k % LASER_STEPS == 0:
             walker.see(senses.placed_scan(hardware.laser_scan(senses.laser)))
         if k % 2 == 0:
             targets, rates, reference = walker.targets(sim.time_s, sensed)
