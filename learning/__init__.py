@@ -4,7 +4,8 @@
     Making the data: campaign configs (seeded distributions of episode
     conditions), running their DART episodes in parallel into parquet
     batches that resume, and labelling the episodes' rows into the training
-    table. The one part of ``learning`` that imports :mod:`robot`.
+    table. With :mod:`learning.online.runs` and the command line, the only
+    part of ``learning`` that imports :mod:`robot`.
 Estimators
     :mod:`~learning.cpt` (CPTs from counts with Dirichlet priors),
     :mod:`~learning.em` (EM with soft evidence, factors labelled or latent),
@@ -23,6 +24,10 @@ Estimators
     The offline pipeline (``falling-risk train``): campaign, labels,
     structure, CPTs, baselines and their comparison, to a model file and
     its report.
+:mod:`~learning.online`
+    Learning while the robot runs: exact streaming counts, stepwise EM on
+    what the robot observes, delayed labels, checkpoints, and the
+    online-learning course runs (``falling-risk online``).
 
 Imports point one way: ``learning`` uses :mod:`robot` and
 :mod:`falling_risk`; neither of them uses ``learning``.

@@ -1,4 +1,4 @@
-"""The learning subcommands of ``falling-risk``: ``campaign`` and ``train``.
+"""The learning subcommands of ``falling-risk``: ``campaign``, ``train`` and ``online``.
 
 Registered in ``pyproject.toml`` under ``falling_risk.commands``; see
 :mod:`falling_risk.cli` for what every command keeps to.
@@ -16,7 +16,9 @@ from collections import Counter
 from falling_risk.cli import Command, positive_float, positive_int
 from learning.campaign.conditions import bundled_campaigns
 from learning.campaign.runner import run_campaign
+from learning.online.runs import START_MODELS, online_runs
 from learning.pipeline import HORIZONS_S, train
+from robot.episode.closed_loop import STRATEGIES
 
 
 def _add_config_arguments(parser: argparse.ArgumentParser) -> None:
@@ -77,3 +79,48 @@ TRAIN = Command(
     description="Runs (or resumes) the campaign into OUT/episodes, labels it for every horizon, learns a "
                 "structure, fits the CPTs, compares with the baselines on held-out episodes and writes "
                 "OUT/model.bifxml and model.json, OUT/report.md with its calibration plots, and OUT/campaign.toml.")
+
+
+def _forgetting_factor(text: str) -> float:
+    value = positive_float(text)
+    if value > 1:
+        raise argparse.ArgumentTypeError(f"expected a number in (0, 1], got {text}")
+    return value
+
+
+def _add_online_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--course", default="paper_experiment",
+                        help="bundled course name or a course TOML path")
+    parser.add_argument("--runs", type=positive_int, default=30, help="closed-loop runs, each on a new seed")
+    parser.add_argument("--start", choices=START_MODELS, default="learned",
+                        help="the model the first run decides on")
+    parser.add_argument("--strategy", choices=sorted(STRATEGIES), default="both",
+                        help="gait selection and speed adjustment, one of them, or neither")
+    parser.add_argument("--first-seed", type=int, default=1000, help="the first run's seed; run i has it plus i")
+    parser.add_argument("--prior-rows", type=positive_float, default=None,
+                        help="the start model's weight: its tables count as this many rows per parent "
+                             "configuration (default: 100, and 2 for the uniform start)")
+    parser.add_argument("--forgetting", type=_forgetting_factor, default=1.0,
+                        help="per labelled row, the factor by which older counts weigh less, in (0, 1] "
+                             "(1: nothing forgotten)")
+    parser.add_argument("--out", required=True, help="folder for runs.csv, stream.parquet, counts.npz, the model, "
+                                                     "learning_curve.png and summary.json")
+
+
+def _run_online(args: argparse.Namespace) -> None:
+    _end_on_sigterm()
+    start = time.perf_counter()
+    runs = online_runs(args.course, args.runs, args.start, args.out, strategy=args.strategy,
+                       first_seed=args.first_seed, prior_rows=args.prior_rows, forgetting=args.forgetting)
+    print(json.dumps({"out": str(args.out), "runs": len(runs), "falls": int(runs["fell"].sum()),
+                      "falls_last_10": int(runs["fell"].tail(10).sum()),
+                      "wall_s": round(time.perf_counter() - start, 1)}))
+
+
+ONLINE = Command(
+    "online", "Online-learning simulation runs: closed-loop course runs, the Falling Risk learned as the robot goes.",
+    _add_online_arguments, _run_online,
+    description="Each run is the paper's closed loop on a new seed, deciding on the model learned so far; rows "
+                "are labelled as their horizon ends (a fall labels them at once), learned by stepwise EM in "
+                "batches and swapped into the forecast between two control periods, and the counts are "
+                "checkpointed after every run. Prints one line of JSON at the end.")

@@ -256,14 +256,17 @@ class _EStep:
         for rows in self._chunks(data):
             yield self.posterior(data, tables, rows)[0]
 
-    def expected_counts(self, data: dict, tables: dict):
-        """The expected counts of every fitted node's family, and the log-likelihood of all rows."""
+    def expected_counts(self, data: dict, tables: dict, weights: np.ndarray | None = None):
+        """The expected counts of every fitted node's family (each row weighted by ``weights``, 1 by default),
+        and the log-likelihood of all rows."""
         counts = {node: np.zeros(tables[node].shape) for node in self.fitted}
         log_likelihood = 0.0
         for rows in self._chunks(data):
             likelihood, masses = self.posterior(data, tables, rows)
             log_likelihood += float(np.log(likelihood).sum())
             for node, (value, mass) in masses.items():
+                if weights is not None:
+                    mass = mass * weights[rows].reshape(-1, *(1,) * (mass.ndim - 1))
                 family = (*self.structure.parents_of(node), node)
                 index = np.ravel_multi_index(tuple(np.broadcast_to(value[v], mass.shape) for v in family),
                                              counts[node].shape)

@@ -74,14 +74,13 @@ def course_run(job) -> dict:
     course_name, case, seed, out = job
     episode = run_course(course_name, strategy=CASES[case], seed=seed)
     course, log = load_course(course_name), episode.log
-    starts = [float(log.loc[log["time_s"] <= start_s, "cog_x_m"].iloc[-1]) for start_s, _, _ in episode.transitions]
     if seed == out["first_seed"]:
         plot_fig10(episode, load_model(COURSE_MODEL), Path(out["dir"]) / f"fig10_case_{case}.png")
     s = episode.summary
     return {"case": case, "seed": seed, "outcome": s["outcome"], "time_s": s["time_s"],
             "gait_on_cushions": gaits_over(log, segment_spans_m(course, RoughGround)),
             "gait_on_steps": gaits_over(log, segment_spans_m(course, Steps)),
-            "transitions": " ".join(f"{to}@{x:.2f}m" for (_, _, to), x in zip(episode.transitions, starts)),
+            "transitions": " ".join(f"{to}@{x:.2f}m" for to, x in episode.transition_starts_m()),
             "event_reason": s["event_reason"]}
 
 

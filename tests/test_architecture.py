@@ -35,13 +35,15 @@ FORBIDDEN = [
     ("robot.estimation", "robot.locomotion", "the estimate knows no decision layer"),
     ("robot.locomotion", "robot.estimation", "the locomotion layer sees Falling Risk only"),
 ]
-#: In learning, only the campaign (making simulation data) and the command line import the robot.
-ROBOT_USERS_IN_LEARNING = ("learning.campaign", "learning.cli")
+#: In learning, only the campaign (making simulation data), the online-learning runs and the command line import
+#: the robot.
+ROBOT_USERS_IN_LEARNING = ("learning.campaign", "learning.online.runs", "learning.cli")
 #: Modules that must import without dartpy.
 DART_FREE = ("falling_risk", "falling_risk.cli", "robot.locomotion", "robot.locomotion.analysis", "robot.gait.lipm",
              "robot.estimation.attitude",
              "robot.gait.kinematics", "robot.sim.body_spec", "learning.base", "learning.baselines", "learning.cpt",
-             "learning.em", "learning.classifier", "learning.structure", "learning.evaluation")
+             "learning.em", "learning.classifier", "learning.structure", "learning.evaluation", "learning.online",
+             "learning.online.counts", "learning.online.em", "learning.online.labels", "learning.online.checkpoint")
 
 
 def _module_name(path: Path) -> str:

@@ -8,7 +8,7 @@ import pytest
 
 from falling_risk.cli import Command, UsageError, build_parser, main, registered_commands, run_standalone
 
-COMMANDS = ("campaign", "course", "demo", "episode", "fig5", "render", "train")
+COMMANDS = ("campaign", "course", "demo", "episode", "fig5", "online", "render", "train")
 
 
 def test_every_command_is_registered_and_listed():

@@ -89,9 +89,24 @@ def run_course(course: str = "paper_experiment", model: FallingRiskModel | None 
     -------
     Episode
     """
-    model = model or load_model(COURSE_MODEL)
     params = params or LocomotionParameters()
-    policy = locomotion_policy(model, strategy, params)
-    config = EpisodeConfig(course=course, gait="biped", speed_mps=params.initial_speed_mps["biped"], seed=seed,
-                           duration_s=duration_s, transition_s=params.transition_time_s, record_poses=record_poses)
-    return run_episode(config, policy, progress=progress)
+    policy = locomotion_policy(model or load_model(COURSE_MODEL), strategy, params)
+    return run_episode(course_config(course, params, seed, duration_s, record_poses), policy, progress=progress)
+
+
+def course_config(course="paper_experiment", params: LocomotionParameters | None = None, seed: int = 0,
+                  duration_s: float = 400.0, record_poses: bool = False) -> EpisodeConfig:
+    """The episode of a course run (:func:`run_course`): the biped at Table I's v_b0, the transition's T_trans.
+
+    Parameters
+    ----------
+    course, params, seed, duration_s, record_poses
+        As for :func:`run_course`.
+
+    Returns
+    -------
+    EpisodeConfig
+    """
+    params = params or LocomotionParameters()
+    return EpisodeConfig(course=course, gait="biped", speed_mps=params.initial_speed_mps["biped"], seed=seed,
+                         duration_s=duration_s, transition_s=params.transition_time_s, record_poses=record_poses)

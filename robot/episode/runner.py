@@ -169,6 +169,17 @@ class Episode:
     transitions: list = field(default_factory=list)
     poses: Poses | None = None
 
+    def transition_starts_m(self) -> list[tuple[str, float]]:
+        """Where each change of gait began.
+
+        Returns
+        -------
+        list of tuple
+            (the gait changed to, the COG's x [m] as it began) of each change of gait, in order.
+        """
+        return [(to, float(self.log.loc[self.log["time_s"] <= start_s, "cog_x_m"].iloc[-1]))
+                for start_s, _, to in self.transitions]
+
 
 def reseeded(course: Course, seed: int) -> Course:
     """The course with every rough segment drawn from ``seed`` (others unchanged).

@@ -57,6 +57,35 @@ class FallingRiskForecast:
         self.gaits = model.gaits
         self.on_missing = on_missing
 
+    def swap(self, model) -> None:
+        """Forecast from ``model`` from the next call on (an online learner's new CPTs, between two control periods).
+
+        One assignment: a forecast under way finishes on the model it began with.
+
+        Parameters
+        ----------
+        model : falling_risk.FallingRiskModel
+            The new model; the same gaits and measured nodes as the current one.
+
+        Raises
+        ------
+        ValueError
+            If ``model``'s gaits or measured nodes differ from the current model's.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from falling_risk import paper_model
+        >>> forecast, updated = FallingRiskForecast(paper_model()), paper_model()
+        >>> forecast.swap(updated)
+        >>> forecast.model is updated
+        True
+        """
+        if model.gaits != self.gaits or model.structure.measured != self.model.structure.measured:
+            raise ValueError(f"model: gaits {list(model.gaits)} and measured nodes {list(model.structure.measured)} "
+                             f"must be the forecast's {list(self.gaits)} and {list(self.model.structure.measured)}")
+        self.model = model
+
     def __call__(self, horizon_measurements: np.ndarray) -> np.ndarray:
         x = np.asarray(horizon_measurements, dtype=float)
         if x.ndim == 2:
