@@ -57,9 +57,30 @@ def save_counts(counts: StreamingCounts, path) -> Path:
                           "fall": structure.fall, "gait": structure.gait}}
     arrays = {f"counts_{node}": table for node, table in counts.counts.items()}
     arrays |= {f"prior_{node}": table for node, table in counts.prior.items()}
+    return write_whole(path, lambda file: np.savez(file, meta=np.array(json.dumps(meta)), **arrays))
+
+
+def write_whole(path, write) -> Path:
+    """Write a file beside ``path`` with ``write(binary file)``, flush it to disk, and rename it over ``path``.
+
+    A crash or an error while writing leaves what ``path`` held before.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file to write.
+    write : callable
+        Writes the whole content to the open binary file it is given.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
+    path = Path(path)
     partial = path.with_name(path.name + ".partial")
     with open(partial, "wb") as file:
-        np.savez(file, meta=np.array(json.dumps(meta)), **arrays)
+        write(file)
         file.flush()
         os.fsync(file.fileno())
     os.replace(partial, path)

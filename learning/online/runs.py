@@ -29,7 +29,7 @@ from falling_risk.bundled import HANDSET_MODEL, default_model
 from falling_risk.network import node_states
 from learning.evaluation import classification_scores
 from learning.online.baselines import OnlineLogistic, PgmpyFitUpdate, prequential_risks
-from learning.online.checkpoint import save_counts
+from learning.online.checkpoint import save_counts, write_whole
 from learning.online.em import OnlineEM
 from learning.online.labels import DelayedLabels
 from robot.episode.closed_loop import course_config, locomotion_policy
@@ -152,9 +152,10 @@ def online_runs(course: str, runs: int, start: str, out, strategy: str = "both",
                 duration_s: float = 400.0) -> pd.DataFrame:
     """Run ``runs`` closed-loop runs of ``course``, learning online; write the results to ``out``.
 
-    Writes ``runs.csv`` (one row per run, appended as each ends), ``stream.parquet``
-    (every labelled row with its prequential risk), ``counts.npz`` (after every run),
-    ``model.bifxml``/``model.json`` (the final model), ``learning_curve.png`` and ``summary.json``.
+    After every run it writes, each file whole or not at all (:func:`~learning.online.checkpoint.write_whole`),
+    ``counts.npz``, ``runs.csv`` (one row per run) and ``stream.parquet`` (every labelled row with its
+    prequential risk), so that a crash loses only the run under way; at the end ``model.bifxml`` and
+    ``model.json`` (the final model), ``learning_curve.png`` and ``summary.json``.
 
     Parameters
     ----------
@@ -200,9 +201,9 @@ def online_runs(course: str, runs: int, start: str, out, strategy: str = "both",
         stream.append(scored)
         table.append(_run_row(run, seed, episode, scored))
         save_counts(learner.counts, out / "counts")
-        pd.DataFrame(table).to_csv(out / "runs.csv", index=False)
+        write_whole(out / "runs.csv", lambda file: pd.DataFrame(table).to_csv(file, index=False))
+        write_whole(out / "stream.parquet", lambda file: pd.concat(stream, ignore_index=True).to_parquet(file))
     stream = pd.concat(stream, ignore_index=True)
-    stream.to_parquet(out / "stream.parquet")
     save_model(learner.model, out / "model")
     runs_table = pd.DataFrame(table)
     plot_learning_curve(runs_table, out / "learning_curve.png", f"{course}, start {start}")
