@@ -16,11 +16,13 @@ def test_defaults_are_table_i():
     assert p.stability_demand == 0.5
 
 
-def test_r_makes_the_penalty_vanish_at_zero_risk():
+@pytest.mark.parametrize("demand", [0.05, 0.2, 0.5, 1.0])
+def test_r_makes_the_penalty_vanish_at_zero_risk_whatever_the_demand(demand):
     import math
 
-    p = LocomotionParameters()
-    assert 1 / (1 + math.exp(p.penalty_steepness / 2)) == pytest.approx(p.penalty_at_zero_risk, rel=1e-9)
+    p = LocomotionParameters(stability_demand=demand)
+    assert 1 / (1 + math.exp(p.penalty_steepness * demand)) == pytest.approx(p.penalty_at_zero_risk, rel=1e-9)
+    assert LocomotionParameters().penalty_steepness == pytest.approx(27.631, abs=1e-3)  # Table I's D = 1/2
 
 
 def test_toml_round_trip(tmp_path):
@@ -54,6 +56,7 @@ def test_partial_toml_keeps_the_defaults(tmp_path):
         ({"initial_speed_mps": {"biped": -0.08}}, r"initial_speed_mps\['biped'\]"),
         ({"initial_speed_mps": {}}, "initial_speed_mps: at least one gait"),
         ({"stability_demand": 1.5}, "stability_demand"),
+        ({"stability_demand": 0.0}, "stability_demand"),
         ({"penalty_at_zero_risk": 0.0}, "penalty_at_zero_risk"),
         ({"speed_step_fraction": 2.0}, "speed_step_fraction: 2.0 is wider than the speed range"),
         ({"reward_resolution": -1.0}, "reward_resolution"),

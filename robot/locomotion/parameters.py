@@ -5,9 +5,9 @@ key; :meth:`LocomotionParameters.from_toml` adds the file's name. The paper
 leaves four choices open; their defaults and reasons:
 
 ``penalty_at_zero_risk`` (sets r)
-    Eq. 8 asks only that V0(S = 0) be close to 0. With D = 1/2,
-    V0(0) / R0 = -1 / (1 + exp(r / 2)), so r = 2 ln(1 / eps - 1) for a chosen
-    eps. The default eps = 1e-6 gives r = 27.6. r is also the steepness of
+    Eq. 8 asks only that V0(S = 0) be close to 0. V0(0) / R0 =
+    -1 / (1 + exp(r D)), so r = ln(1 / eps - 1) / D for a chosen eps: with
+    Table I's D = 1/2 the default eps = 1e-6 gives r = 27.6. r is also the steepness of
     the penalty, and with it the biped shows the three regions of the paper's
     Fig. 5 over its whole speed range (see ``docs/locomotion.md``).
 ``speed_step_fraction`` (delta v)
@@ -73,7 +73,7 @@ class LocomotionParameters:
     speed_range : tuple of float
         (low, high): v_n stays in [low v_b0, high v_b0]; 0 < low <= 1 <= high and low < high.
     stability_demand : float
-        D of eq. 11, the risk at which the penalty is half the basic reward, in [0, 1].
+        D of eq. 11, the risk at which the penalty is half the basic reward, in (0, 1].
     penalty_at_zero_risk : float
         ``|V0(S = 0)| / R0`` of eq. 8, in (0, 0.5); it sets the steepness r (:attr:`penalty_steepness`).
     speed_step_fraction : float
@@ -122,8 +122,8 @@ class LocomotionParameters:
 
     @property
     def penalty_steepness(self) -> float:
-        """r of eq. 8, from V0(S = 0) / R0 = -penalty_at_zero_risk."""
-        return 2 * math.log(1 / self.penalty_at_zero_risk - 1)
+        """r of eq. 8, from V0(S = 0) / R0 = -penalty_at_zero_risk at the stability demand D."""
+        return math.log(1 / self.penalty_at_zero_risk - 1) / self.stability_demand
 
     def speed_limits_mps(self, gait: str) -> tuple[float, float]:
         """[v_b0 / 2, 3 v_b0 / 2] by default (Table I's v_n).
@@ -249,7 +249,7 @@ def _check(p: LocomotionParameters) -> None:
     if p.speed_influence_mps is not None:
         number("speed_influence_mps", 0)
     number("transition_time_s", 0, closed=(False, True))
-    number("stability_demand", 0, 1)
+    number("stability_demand", 0, 1, closed=(False, True))
     number("penalty_at_zero_risk", 0, 0.5, closed=(False, False))
     number("speed_step_fraction", 0, closed=(False, True))
     number("reward_resolution", 0)
