@@ -70,11 +70,11 @@ class OnlineEM:
             raise ValueError(f"prior_rows: a positive number, got {prior_rows!r}")
         structure, limits = start.structure, start.limits
         self._e_step = _EStep(structure, limits, int(chunk_rows))
-        prior = {node: prior_rows * table for node, table in self._e_step.tables(start).items()}
+        self._tables = self._e_step.tables(start)  # the E-step's tables until the first step
+        prior = {node: prior_rows * table for node, table in self._tables.items()}
         self.counts = StreamingCounts(structure, limits.gaits, prior=prior, forgetting=forgetting)
         self.limits = limits
         self.log_likelihood: list[float] = []
-        self._tables = self._e_step.tables(start)
         self._model: FallingRiskModel | None = start
 
     @property

@@ -27,7 +27,7 @@ import pandas as pd
 from falling_risk import FallingRiskModel, load_model, save_model
 from falling_risk.bundled import HANDSET_MODEL, default_model
 from falling_risk.network import node_states
-from learning.evaluation import classification_scores
+from learning.evaluation import EPSILON, classification_scores
 from learning.online.baselines import OnlineLogistic, PgmpyFitUpdate, prequential_risks
 from learning.online.checkpoint import save_counts, write_whole
 from learning.online.em import OnlineEM
@@ -252,11 +252,10 @@ def _scores(scored: pd.DataFrame) -> dict:
     if scored.empty:
         return {}
     y, p = scored["Z"].to_numpy(), scored["risk"].to_numpy()
-    log_loss = float(-np.mean(np.log(np.clip(np.where(y == 1, p, 1 - p), 1e-12, None))))
-    if len(np.unique(y)) < 2:
-        return {"log_loss": log_loss}
+    if len(np.unique(y)) < 2:  # classification_scores needs both labels
+        return {"log_loss": float(-np.mean(np.log(np.clip(np.where(y == 1, p, 1 - p), EPSILON, None))))}
     scores = classification_scores(y, p)
-    return {"log_loss": log_loss, "roc_auc": scores["roc_auc"], "ece": scores["ece"]}
+    return {key: scores[key] for key in ("log_loss", "roc_auc", "ece")}
 
 
 def plot_learning_curve(runs: pd.DataFrame, path, title: str) -> None:
