@@ -15,9 +15,10 @@ from collections import Counter
 
 from falling_risk.cli import Command, positive_float, positive_int
 from learning.campaign.conditions import bundled_campaigns
+from learning.campaign.labels import STEP
 from learning.campaign.runner import run_campaign
 from learning.online.runs import START_MODELS, online_runs
-from learning.pipeline import HORIZONS_S, train
+from learning.pipeline import HORIZONS, train
 from robot.episode.closed_loop import STRATEGIES
 
 
@@ -62,8 +63,14 @@ def _add_train_arguments(parser: argparse.ArgumentParser) -> None:
     _add_config_arguments(parser)
     parser.add_argument("--out", required=True,
                         help="folder for the model, its report and the campaign (its episodes/ resumes)")
-    parser.add_argument("--horizons", type=positive_float, nargs="+", default=list(HORIZONS_S),
-                        help="H of the label Z [s], a fall within H; the model written is fitted for the first")
+    parser.add_argument("--horizons", type=_horizon, nargs="+", default=list(HORIZONS),
+                        help=f"the label Z's horizons: {STEP!r} (a fall during the time step k) or H [s] (a fall "
+                             "within H); the model written is fitted for the first")
+
+
+def _horizon(text: str):
+    """A horizon of ``--horizons``: ``step`` or a positive number of seconds."""
+    return STEP if text == STEP else positive_float(text)
 
 
 def _run_train(args: argparse.Namespace) -> None:

@@ -2,8 +2,8 @@
 
 ``falling-risk train CONFIG --out DIR`` calls :func:`train`, which runs (or
 resumes) the campaign (:mod:`learning.campaign`) into ``DIR/episodes``,
-labels its episodes for each horizon H
-(:func:`learning.campaign.labels.training_table`), splits them by episode,
+labels its episodes for each horizon (:func:`learning.campaign.labels.training_table`:
+Z of the time step k, or Z within H seconds), splits them by episode,
 learns a structure within the core's layers on the training episodes
 (:class:`learning.structure.StructureSearch`), fits the CPTs of that
 structure and of the paper's Fig. 4 by EM on labelled factors
@@ -17,7 +17,7 @@ one mapping, name -> fitted estimator, in the order of the report's rows:
 
 * ``model.bifxml`` and ``model.json``: the model (``falling_risk.load_model``),
   fitted for the first horizon;
-* ``report.md`` and ``calibration_H*.png``: the scores of every model on the
+* ``report.md`` and ``calibration_*.png``: the scores of every model on the
   test episodes, per horizon;
 * ``campaign.toml``: the config the model came from.
 """
@@ -42,15 +42,16 @@ from learning.base import InvalidTrainingDataError
 from learning.baselines import FixedModel, ReadingsClassifier, ThresholdRule
 from learning.campaign import load_logs, load_manifest, run_campaign
 from learning.campaign.conditions import CampaignConfig, load_campaign_config
-from learning.campaign.labels import split_by_episode, training_table
+from learning.campaign.labels import STEP, split_by_episode, training_table
 from learning.cpt import CPTEstimator
 from learning.em import SoftEvidenceEM
 from learning.evaluation import compare, plot_calibration
 from learning.structure import StructureSearch
 
-#: Horizons H of the label Z [s]. The model written is fitted for the first: 5 s of warning is what the
-#: locomotion layer needs (docs/learning.md, "The shipped model"); 1 s and 0.5 s are scored for the report.
-HORIZONS_S = (5.0, 1.0, 0.5)
+#: Horizons of the label Z: the time step k, or H [s]. The model written is fitted for the first: the risk of
+#: one step is what the locomotion layer's reward sums (docs/learning.md, "Labels and splits"); a fall within 1 s
+#: is scored for the report, against the figures of the earlier models.
+HORIZONS = (STEP, 1.0)
 #: The stages of every horizon, as the progress bar counts them.
 STAGES = ("labels", "structure", "networks", "baselines", "scores")
 
@@ -71,6 +72,23 @@ def episodes_of(out_dir) -> list:
     """
     outcomes = load_manifest(out_dir)["outcome"]
     return [(int(e), log.reset_index(drop=True), outcomes[e]) for e, log in load_logs(out_dir).groupby("episode")]
+
+
+def push_starts_s(out_dir) -> dict:
+    """Episode -> when [s] each of its pushes began: what the robot cannot sense coming (``training_table``).
+
+    Parameters
+    ----------
+    out_dir : str or os.PathLike
+        A campaign's output directory.
+
+    Returns
+    -------
+    dict
+        Episode index -> tuple of start times [s], from the manifest's conditions.
+    """
+    conditions = load_manifest(out_dir)["conditions"]
+    return {int(e): tuple(push["start_s"] for push in record["pushes"]) for e, record in conditions.items()}
 
 
 def start_model(structure: NetworkStructure, train: pd.DataFrame, hand_set: FallingRiskModel) -> FallingRiskModel:
@@ -145,7 +163,7 @@ def fit_baselines(train: pd.DataFrame, hand_set: FallingRiskModel) -> dict:
     return {name: baseline.fit(train) for name, baseline in baselines.items()}
 
 
-def train(config, out_dir, horizons_s=HORIZONS_S, workers: int | None = None, split_seed: int = 0,
+def train(config, out_dir, horizons=HORIZONS, workers: int | None = None, split_seed: int = 0,
           progress: bool = False) -> dict:
     """Run the pipeline (see the module docstring).
 
@@ -156,9 +174,9 @@ def train(config, out_dir, horizons_s=HORIZONS_S, workers: int | None = None, sp
     out_dir : str or path
         Where the episodes (``episodes/``, resumed), the model, the report
         and the config go.
-    horizons_s : sequence of float
-        H of the label Z [s], one report section each; the model written is
-        fitted for the first.
+    horizons : sequence of float or str
+        The label Z's horizons, one report section each: :data:`~learning.campaign.labels.STEP` (a fall during
+        the time step k) or H [s] (a fall within H); the model written is fitted for the first.
     workers : int, optional
         Local worker processes of the campaign (default: one per core).
     split_seed : int
@@ -174,23 +192,23 @@ def train(config, out_dir, horizons_s=HORIZONS_S, workers: int | None = None, sp
     Raises
     ------
     InvalidTrainingDataError
-        If the training episodes of a horizon hold no row with a fall within
-        H, or none without.
+        If the training episodes of a horizon hold no row with a fall, or none without.
     """
     out = Path(out_dir)
     config = config if isinstance(config, CampaignConfig) else load_campaign_config(config)
     run_campaign(config, out / "episodes", workers=workers, progress=progress)
     episodes = episodes_of(out / "episodes")
+    pushes = push_starts_s(out / "episodes")
     hand_set = paper_model()
     split = split_by_episode([e for e, _, _ in episodes], seed=split_seed)
     report = {"episodes": len(episodes), "outcomes": pd.Series([o for *_, o in episodes]).value_counts().to_dict(),
               "split": pd.Series(split).value_counts().to_dict(), "horizons": {}}
     chosen = None
-    with progress_bar(total=len(horizons_s) * len(STAGES), desc="training", unit="stage", enabled=progress) as bar:
-        for horizon_s in horizons_s:
-            entry, model = _horizon(episodes, split, horizon_s, hand_set, out, bar)
-            model.cpt_source = f"learned from campaign {config.name!r}: Z = a fall within {horizon_s:g} s"
-            report["horizons"][f"{horizon_s:g} s"] = entry
+    with progress_bar(total=len(horizons) * len(STAGES), desc="training", unit="stage", enabled=progress) as bar:
+        for horizon in horizons:
+            entry, model = _horizon(episodes, pushes, split, horizon, hand_set, out, bar)
+            model.cpt_source = f"learned from campaign {config.name!r}: {label_of(horizon)}"
+            report["horizons"][_name(horizon)] = entry
             chosen = chosen or model
     save_model(chosen, out / "model")
     (out / "campaign.toml").write_text(tomli_w.dumps(config.to_dict()), encoding="utf-8")
@@ -198,19 +216,48 @@ def train(config, out_dir, horizons_s=HORIZONS_S, workers: int | None = None, sp
     return report
 
 
-def _horizon(episodes, split: dict, horizon_s: float, hand_set: FallingRiskModel, out: Path, bar):
+def label_of(horizon) -> str:
+    """What Z means at ``horizon`` (:data:`~learning.campaign.labels.STEP` or H [s]), in words.
+
+    Parameters
+    ----------
+    horizon : float or str
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> label_of("step"), label_of(1.0)
+    ('Z = a fall during the time step k', 'Z = a fall within 1 s')
+    """
+    return "Z = a fall during the time step k" if horizon == STEP else f"Z = a fall within {horizon:g} s"
+
+
+def _name(horizon) -> str:
+    """The report's key of a horizon: ``step`` or ``H s``."""
+    return STEP if horizon == STEP else f"{horizon:g} s"
+
+
+def _calibration_png(name: str) -> str:
+    """The calibration figure of a horizon (by its report key): ``calibration_step.png``, ``calibration_H1.png``."""
+    return f"calibration_{STEP}.png" if name == STEP else f"calibration_H{name.removesuffix(' s')}.png"
+
+
+def _horizon(episodes, pushes: dict, split: dict, horizon, hand_set: FallingRiskModel, out: Path, bar):
     """One horizon's report entry and chosen model; ``bar`` advances by one at the end of every stage."""
 
     def done(stage: str) -> None:
-        bar.set_postfix_str(f"H = {horizon_s:g} s: {stage}", refresh=False)
+        bar.set_postfix_str(f"{_name(horizon)}: {stage}", refresh=False)
         bar.update()
 
-    rows, fall_times_s = training_table(episodes, hand_set.limits, horizon_s)
+    rows, fall_times_s = training_table(episodes, hand_set.limits, horizon, unsensed_s=pushes)
     part = rows["episode"].map(split)
     train_rows, validation, test = (rows[part == name] for name in ("train", "validation", "test"))
     if train_rows["Z"].nunique() != 2:
         raise InvalidTrainingDataError(
-            f"H = {horizon_s:g} s: the training episodes need rows with and without a fall within H, got Z in "
+            f"{label_of(horizon)}: the training episodes need rows with Z = 1 and rows with Z = 0, got Z in "
             f"{sorted(train_rows['Z'].unique().tolist())}; the campaign must produce falls (harder terrain, "
             "pushes, more episodes)")
     done("labels")
@@ -222,7 +269,8 @@ def _horizon(episodes, split: dict, horizon_s: float, hand_set: FallingRiskModel
     done("networks")
     learners = {"learned network": networks[best], **fit_baselines(train_rows, hand_set)}
     done("baselines")
-    entry = {"rows": {"train": len(train_rows), "validation": len(validation), "test": len(test)},
+    entry = {"label": label_of(horizon),
+             "rows": {"train": len(train_rows), "validation": len(validation), "test": len(test)},
              "falls in test": int(sum(e in fall_times_s for e in test["episode"].unique())),
              "structure": {name: dict(network.model_.structure.parents) for name, network in networks.items()},
              "validation log-likelihood": {name: round(value, 4) for name, value in likelihood.items()},
@@ -231,7 +279,7 @@ def _horizon(episodes, split: dict, horizon_s: float, hand_set: FallingRiskModel
         risks = {name: learner.predict_proba(test)[:, 1] for name, learner in learners.items()}
         entry["scores"] = compare(risks, test, fall_times_s).round(4).reset_index().to_dict(orient="records")
         plot_calibration({name: (test["Z"].to_numpy(), risk) for name, risk in risks.items()},
-                         out / f"calibration_H{horizon_s:g}.png")
+                         out / _calibration_png(_name(horizon)))
     else:
         entry["scores"] = "the test episodes hold no fall (or nothing but falls): nothing to score"
     done("scores")
@@ -241,15 +289,14 @@ def _horizon(episodes, split: dict, horizon_s: float, hand_set: FallingRiskModel
 def _markdown(report: dict) -> str:
     lines = ["# Training report", "",
              f"Episodes: {report['episodes']} ({report['outcomes']}); split by episode: {report['split']}.", ""]
-    for horizon, entry in report["horizons"].items():
-        lines += [f"## Z = a fall within {horizon}", "",
+    for name, entry in report["horizons"].items():
+        lines += [f"## {entry['label']}", "",
                   f"Rows {entry['rows']}; falls among the test episodes: {entry['falls in test']}.",
-                  f"Validation log-likelihood per row: {entry['validation log-likelihood']}; chosen: {entry['chosen']}.",
+                  f"Validation log-likelihood per row: {entry['validation log-likelihood']}; "
+                  f"chosen: {entry['chosen']}.",
                   f"Structures: {entry['structure']}.", ""]
         if isinstance(entry["scores"], str):
             lines += [entry["scores"], ""]
         else:
-            lines += [markdown_table(entry["scores"]), "",
-                      f"![calibration](calibration_H{horizon.removesuffix(' s')}.png)", ""]
+            lines += [markdown_table(entry["scores"]), "", f"![calibration]({_calibration_png(name)})", ""]
     return "\n".join(lines)
-

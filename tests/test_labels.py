@@ -4,7 +4,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from learning.campaign.labels import SPLITS, fall_labels, split_by_episode
+from learning.campaign.labels import SPLITS, fall_labels, split_by_episode, step_labels
 
 
 def episode_log(seconds=10.0, fall_at_s=None, transition=(None, None)):
@@ -92,3 +92,42 @@ def test_factors_are_labelled_against_the_x_max_of_each_rows_gait():
         factor_labels(rows.drop(columns="support_margin_m"), limits)
     with pytest.raises(ValueError, match="gait"):
         factor_labels(rows.assign(gait="hopping"), limits)
+
+
+def walking_log(seconds=6.0, fall_at_s=None, transition=(None, None), period_s=1.0):
+    """A biped log of 20 ms rows, a double support at the start of every ``period_s``, x1 = the time."""
+    log = episode_log(seconds, fall_at_s, transition)
+    t = log["time_s"].to_numpy()
+    return log.assign(gait="biped", double_support=np.round(t % period_s, 3) < 0.2, x1=t, x2=0.01, x3=0.02,
+                      x4=0.1, x5=0.0, x6=np.round(t, 2), tilt_error_true_rad=t / 100, support_margin_m=-t)
+
+
+def test_a_step_row_holds_what_the_layer_decided_on_and_z_of_that_step():
+    rows = step_labels(walking_log(fall_at_s=4.5), "fall")
+    assert rows["time_s"].tolist() == [0.1, 1.0, 2.0, 3.0, 4.0]  # the first once five samples have come
+    assert rows["Z"].tolist() == [0, 0, 0, 0, 1]  # the fall at 4.5 s came in the step begun at 4 s
+    second = rows.iloc[1]
+    assert second["x1"] == pytest.approx(np.mean(np.arange(0.1, 1.0 - 1e-9, 0.02)))  # the samples since the last
+    assert second["x6"] == pytest.approx(0.98)  # the latest reading when it decided
+    assert second["step_end_s"] == 2.0 and second["tilt_error_true_rad"] == pytest.approx(0.0198)
+    assert second["support_margin_m"] == pytest.approx(-1.98)  # the step's worst
+
+
+def test_a_step_cut_short_by_the_end_is_censored_and_a_push_drops_the_step_it_began_in():
+    log = walking_log(seconds=6.0)
+    assert step_labels(log, "timeout")["time_s"].max() == 5.0  # the step begun at 6 s, the last row, is cut short
+    assert step_labels(log, "goal")["Z"].eq(0).all()
+    pushed = step_labels(log, "timeout", unsensed_s=[2.5, 0.5])
+    assert pushed["time_s"].tolist() == [1.0, 3.0, 4.0, 5.0]
+
+
+def test_a_transition_drops_its_samples_and_the_next_decision_waits_for_five():
+    rows = step_labels(walking_log(seconds=8.0, transition=(2.0, 3.0)), "goal")
+    assert not rows["time_s"].between(2.01, 3.0).any()  # decided at 2 s, then the transition
+    after = rows[rows["time_s"] > 2.0].iloc[0]
+    assert after["time_s"] == 3.1 and after["x1"] == pytest.approx(3.04)  # on the five samples after it
+
+
+def test_a_step_log_without_the_decision_columns_is_refused_by_name():
+    with pytest.raises(ValueError, match="double_support"):
+        step_labels(walking_log().drop(columns="double_support"), "goal")

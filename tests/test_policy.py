@@ -44,7 +44,7 @@ def test_each_gait_sees_the_step_where_its_own_steps_would_meet_it(step_scan):
     np.testing.assert_array_equal(rows[:, :, :4], np.broadcast_to(ERRORS, (2, 17, 4)))
     step_x_m = np.array([0.6, 0.9])  # the edges of the platform
     for gait, row in zip(("biped", "quadruped"), rows):
-        ahead_m = np.arange(17) * {"biped": 0.08, "quadruped": 0.075}[gait]
+        ahead_m = (np.arange(17) + 1) * {"biped": 0.08, "quadruped": 0.075}[gait]  # where step n lands
         near_edge = np.abs(ahead_m[:, None] - step_x_m).min(axis=1) < 0.05
         far = np.abs(ahead_m[:, None] - step_x_m).min(axis=1) > 0.12
         assert row[near_edge, 5].min() > 0.03, gait  # x6 [m] reads the 50 mm edge
@@ -55,9 +55,9 @@ def test_the_step_ahead_raises_the_bipeds_risk_there_and_lowers_its_reward(step_
     flat, step = policy(), policy()
     risk_flat = flat.forecast(flat.horizon_measurements(point(scan_of([Flat(4.0)]))))
     risk_step = step.forecast(step.horizon_measurements(point(step_scan)))
-    edge = int(round(0.6 / 0.08))
+    edge = int(round(0.6 / 0.08)) - 1  # the step that lands at the edge
     assert risk_step[0, edge] > risk_flat[0, edge] + 0.2
-    assert risk_step[0, 0] == pytest.approx(risk_flat[0, 0])  # the ground under the robot is the same
+    assert risk_step[0, 0] == pytest.approx(risk_flat[0, 0])  # the next step lands on the same flat ground
     on_flat = flat.decide(point(scan_of([Flat(4.0)])))
     before_step = step.decide(point(step_scan))
     assert before_step.details["reward_biped"] < on_flat.details["reward_biped"]
@@ -73,7 +73,7 @@ def test_walking_up_to_the_step_the_biped_hands_over_to_the_quadruped_before_the
             break
         x_m += STEP_LENGTHS_M["biped"](decision.speed_mps)
     assert decision.gait == "quadruped"
-    assert 0.8 < x_m < 1.2
+    assert 0.7 < x_m < 1.2  # before the edge, not before the step is within a few steps
 
 
 def test_without_a_scan_the_terrain_ahead_is_the_worst_case():

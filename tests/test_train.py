@@ -25,7 +25,7 @@ def trained(tmp_path_factory):
 
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(pipeline, "progress_bar", recorded)
-        report = train("tiny_training", out, horizons_s=(1.0, 0.5), workers=2, progress=True)
+        report = train("tiny_training", out, horizons=("step", 1.0), workers=2, progress=True)
     return out, report, bars
 
 
@@ -37,9 +37,9 @@ def test_the_progress_bar_counts_every_stage_of_every_horizon(trained):
 
 def test_it_writes_the_model_its_report_and_the_config_it_came_from(trained):
     out, report, _ = trained
-    assert report["episodes"] == 12 and set(report["horizons"]) == {"1 s", "0.5 s"}
+    assert report["episodes"] == 12 and set(report["horizons"]) == {"step", "1 s"}
     model = load_model(out / "model")
-    assert model.cpt_source == "learned from campaign 'tiny_training': Z = a fall within 1 s"
+    assert model.cpt_source == "learned from campaign 'tiny_training': Z = a fall during the time step k"
     risk = model.risk([0.01, 0.005, 0.02, 0.05, 0.0, 0.0])
     assert all(0.0 < s < 1.0 for s in risk.values())
     assert CampaignConfig.from_toml(out / "campaign.toml").values == load_campaign_config("tiny_training").values
@@ -54,11 +54,13 @@ def test_every_horizon_is_scored_on_held_out_episodes_only(trained):
     for entry in report["horizons"].values():
         assert entry["rows"]["test"] > 0 and entry["falls in test"] > 0
         assert entry["chosen"] in ("Fig. 4", "learned")
-        scores = {row["model"]: row for row in entry["scores"]}
-        assert np.isfinite(scores["learned network"]["roc_auc"])
+    # 12 short episodes: the test episodes' few steps may hold no fall (a step in which a push began is left out)
+    assert report["horizons"]["step"]["rows"]["train"] < report["horizons"]["1 s"]["rows"]["train"] / 20
+    scores = {row["model"]: row for row in report["horizons"]["1 s"]["scores"]}
+    assert np.isfinite(scores["learned network"]["roc_auc"])
 
 
 def test_a_campaign_without_falls_is_refused_by_what_it_lacks(tmp_path):
     quiet = load_campaign_config("tiny").updated({"episodes": 2, "duration_s": 0.5})
     with pytest.raises(ValueError, match="must produce falls"):
-        train(quiet, tmp_path, horizons_s=(1.0,), workers=2)
+        train(quiet, tmp_path, horizons=(1.0,), workers=2)

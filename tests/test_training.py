@@ -31,7 +31,7 @@ def episodes():
 
 @pytest.fixture(scope="module")
 def table(episodes):
-    return training_table(episodes, MODEL.limits, horizon_s=1.0)
+    return training_table(episodes, MODEL.limits, horizon=1.0)
 
 
 def split(table, episodes):

@@ -1,6 +1,18 @@
-"""From simulated episodes to labelled training rows: Z within a horizon, the training table, and splits by episode.
+"""From simulated episodes to labelled training rows: Z of a time step or a horizon, the table, splits by episode.
 
-Z (the fall node) is 1 for a sample when the episode's fall, read off the
+Two kinds of label, the *horizon* of a row:
+
+* :data:`STEP` (:func:`step_labels`): one row per time step k of the
+  walker, as the locomotion layer decides on it: x1..x4 averaged over the
+  step before, x5 and x6 where the step lands, and Z = 1 when the episode
+  falls before the next decision point. This is what the reward's S(k + n)
+  means (the risk of one step, given its readings), so it is the label of
+  the model the layer decides on.
+* a time H [s] (:func:`fall_labels`): one row per 20 ms sample, Z = 1 when
+  the fall comes within H after it; the horizon of the scores against the
+  baselines.
+
+For a horizon H, Z (the fall node) is 1 for a sample when the episode's fall, read off the
 physics by :class:`robot.episode.falls.FallDetector`, comes within ``horizon_s``
 after it. Which rows are kept follows from what is known about them:
 
@@ -43,11 +55,20 @@ import math
 import numpy as np
 import pandas as pd
 
+from robot.episode.measurements import MEASUREMENTS
+from robot.episode.observe import MIN_SAMPLES, mean_errors
+from robot.gait.switcher import TRANSITION, WALKING
+
 #: Episode outcomes that carry labels (see the module docstring).
 LABELLED_OUTCOMES = ("fall", "goal", "timeout")
 #: The modes of the episode log in which the locomotion layer reads Falling Risk.
 ESTIMATING_MODES = ("walking", "stopping")
 SPLITS = ("train", "validation", "test")
+#: The horizon of :func:`step_labels`: Z of one time step k, from one decision point to the next.
+STEP = "step"
+#: Ground truth of a time step: its worst value over the step's samples (the factor is present during the step).
+_STEP_WORST = {"cog_error_true_m": "max", "tilt_error_true_rad": "max", "support_margin_m": "min",
+               "step_height_ahead_true_m": "absmax"}
 
 
 def fall_labels(log: pd.DataFrame, outcome: str, horizon_s: float) -> pd.DataFrame:
@@ -85,21 +106,11 @@ def fall_labels(log: pd.DataFrame, outcome: str, horizon_s: float) -> pd.DataFra
     >>> fall_labels(log.assign(fall=False), "timeout", horizon_s=1.0)["time_s"].tolist()  # the end is censored
     [0.0, 0.5, 1.0]
     """
-    if outcome not in LABELLED_OUTCOMES:
-        raise ValueError(f"outcome: only {LABELLED_OUTCOMES} episodes carry labels, got {outcome!r}")
     if not (isinstance(horizon_s, (int, float)) and math.isfinite(horizon_s) and horizon_s > 0):
         raise ValueError(f"horizon_s: must be positive and finite, got {horizon_s!r}")
-    missing = [column for column in ("time_s", "mode", "fall") if column not in log.columns]
-    if missing:
-        raise ValueError(f"log: missing column(s) {missing}")
-    falls = log["time_s"][log["fall"].astype(bool)]
-    if outcome == "fall" and falls.empty:
-        raise ValueError("log: the outcome is a fall but no row is flagged as one")
-    if outcome != "fall" and not falls.empty:
-        raise ValueError(f"log: a row is flagged as a fall but the outcome is {outcome!r}")
+    fall_s = _fall_time_s(log, outcome, ("time_s", "mode", "fall"))
     time_s = log["time_s"].to_numpy(dtype=float)
     if outcome == "fall":
-        fall_s = float(falls.iloc[0])
         keep = time_s <= fall_s
         z = (fall_s - time_s <= horizon_s).astype(np.int8)
     else:
@@ -107,6 +118,111 @@ def fall_labels(log: pd.DataFrame, outcome: str, horizon_s: float) -> pd.DataFra
         z = np.zeros(len(log), dtype=np.int8)
     keep &= log["mode"].isin(ESTIMATING_MODES).to_numpy()
     return log.assign(Z=z)[keep].reset_index(drop=True)
+
+
+def step_labels(log: pd.DataFrame, outcome: str, unsensed_s=()) -> pd.DataFrame:
+    """One row per time step k of one episode's log, as the locomotion layer decided on it, with Z of the step.
+
+    The decision points are rebuilt from the 20 ms log as
+    :class:`robot.episode.decide.Decider` meets them: the start of a double
+    support (all four limbs down, for the crawl) while walking, once
+    :data:`~robot.episode.observe.MIN_SAMPLES` samples have come since the
+    last one (a transition drops them). The decider runs every controller
+    period, so a decision point here may be up to one control period (20 ms)
+    late. Step k's row holds what the layer had at its decision point: x1..x4
+    averaged over the samples since the last one (:func:`~robot.episode.observe.mean_errors`),
+    and x5, x6 where the step lands, as the latest scan read them. Its Z is
+    1 when the episode's fall comes before the next decision point; its
+    ground truth is the step's worst (the largest COG and tilt errors and
+    step height, the smallest support margin), for :func:`factor_labels`.
+
+    Kept rows: every step of an episode that fell, up to the one it fell in;
+    an episode that did not fall loses its last step, cut short by the end
+    (censored). A step in which an unannounced push began (a time of
+    ``unsensed_s``) is left out: nothing the robot sensed at its decision
+    point foretold it, so S(k), the risk the robot can foresee from its
+    readings, is not fitted to it.
+
+    Parameters
+    ----------
+    log : pandas.DataFrame
+        :attr:`robot.episode.Episode.log`: needs ``time_s``, ``mode``, ``fall``, ``double_support`` and x1..x6.
+    outcome : str
+        The episode's outcome.
+    unsensed_s : iterable of float
+        When [s] something the robot cannot sense began (the campaign's pushes).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per kept step: ``time_s`` (its decision point), ``step_end_s`` (the next one, or the end),
+        ``gait``, x1..x6, the step's ground truth where the log has it, ``Z`` (int8), renumbered from 0.
+
+    Raises
+    ------
+    ValueError
+        As :func:`fall_labels`, and for a missing column.
+
+    Examples
+    --------
+    >>> import numpy as np, pandas as pd
+    >>> t = np.round(np.arange(0.0, 4.0, 0.02), 2)
+    >>> log = pd.DataFrame({"time_s": t, "mode": "walking", "gait": "biped", "fall": t == 3.98,
+    ...                     "double_support": (t % 1.0) < 0.2, **{x: 0.0 for x in MEASUREMENTS}})
+    >>> step_labels(log, "fall")[["time_s", "step_end_s", "Z"]].values.tolist()  # the first after 5 samples
+    [[0.1, 1.0, 0.0], [1.0, 2.0, 0.0], [2.0, 3.0, 0.0], [3.0, 3.98, 1.0]]
+    >>> len(step_labels(log.assign(fall=False), "timeout")), len(step_labels(log, "fall", unsensed_s=[2.5]))
+    (3, 3)
+    """
+    fall_s = _fall_time_s(log, outcome, ("time_s", "mode", "fall", "double_support", "gait", *MEASUREMENTS))
+    time_s = log["time_s"].to_numpy(dtype=float)
+    mode = log["mode"].to_numpy()
+    double_support = log["double_support"].to_numpy(dtype=bool)
+    errors = log[list(MEASUREMENTS[:4])].to_numpy(dtype=float)
+    decisions, means, first_sample, due = [], [], 0, True
+    for i in range(1, len(log)):
+        due |= double_support[i] and not double_support[i - 1]
+        if mode[i - 1] == TRANSITION:
+            first_sample = i  # a transition drops the samples
+        if due and mode[i - 1] == WALKING and i - first_sample >= MIN_SAMPLES:
+            decisions.append(i)
+            means.append(mean_errors(errors[first_sample:i]))
+            first_sample, due = i, False
+    ends = np.append(time_s[decisions[1:]], time_s[-1]) if decisions else np.empty(0)
+    index = np.asarray(decisions, dtype=int)
+    rows = pd.DataFrame({"time_s": time_s[index], "step_end_s": ends, "gait": log["gait"].to_numpy()[index]})
+    rows[list(MEASUREMENTS[:4])] = np.asarray(means).reshape(len(index), 4)
+    rows[list(MEASUREMENTS[4:])] = log[list(MEASUREMENTS[4:])].to_numpy(dtype=float)[index - 1]
+    step = np.searchsorted(index, np.arange(len(log)), side="right") - 1  # the step each sample belongs to
+    samples = log.assign(step=step)[step >= 0]
+    for column, worst in _STEP_WORST.items():
+        if column in log.columns:
+            values = samples[column].abs() if worst == "absmax" else samples[column]
+            grouped = values.groupby(samples["step"])
+            rows[column] = (grouped.min() if worst == "min" else grouped.max()).reindex(range(len(index))).to_numpy()
+    fell = (rows["time_s"] <= fall_s) & (fall_s < rows["step_end_s"])
+    rows["Z"] = (fell | ((rows.index == len(rows) - 1) & (fall_s >= rows["time_s"]))).astype(np.int8)
+    keep = np.ones(len(rows), dtype=bool) if outcome == "fall" else rows.index < len(rows) - 1
+    for start_s in unsensed_s:
+        keep &= ~((rows["time_s"] <= start_s) & (start_s < rows["step_end_s"])).to_numpy()
+    if outcome == "fall":
+        keep &= (rows["time_s"] <= fall_s).to_numpy()
+    return rows[keep].reset_index(drop=True)
+
+
+def _fall_time_s(log: pd.DataFrame, outcome: str, needed) -> float:
+    """The time of the episode's fall [s] (inf if it did not fall), after checking the log against its outcome."""
+    if outcome not in LABELLED_OUTCOMES:
+        raise ValueError(f"outcome: only {LABELLED_OUTCOMES} episodes carry labels, got {outcome!r}")
+    missing = [column for column in needed if column not in log.columns]
+    if missing:
+        raise ValueError(f"log: missing column(s) {missing}")
+    falls = log["time_s"][log["fall"].astype(bool)]
+    if outcome == "fall" and falls.empty:
+        raise ValueError("log: the outcome is a fall but no row is flagged as one")
+    if outcome != "fall" and not falls.empty:
+        raise ValueError(f"log: a row is flagged as a fall but the outcome is {outcome!r}")
+    return float(falls.iloc[0]) if outcome == "fall" else math.inf
 
 
 def factor_labels(rows: pd.DataFrame, limits) -> pd.DataFrame:
@@ -153,7 +269,7 @@ def factor_labels(rows: pd.DataFrame, limits) -> pd.DataFrame:
     )
 
 
-def training_table(episodes, limits, horizon_s: float) -> tuple[pd.DataFrame, dict]:
+def training_table(episodes, limits, horizon, unsensed_s=None) -> tuple[pd.DataFrame, dict]:
     """Labelled rows of every episode, and the fall time of each episode that fell.
 
     Parameters
@@ -164,8 +280,10 @@ def training_table(episodes, limits, horizon_s: float) -> tuple[pd.DataFrame, di
     limits : GaitLimits
         The log's reading columns (:attr:`~falling_risk.GaitLimits.columns`,
         x1..x6), the table's node names for them, and their x_max.
-    horizon_s : float
-        H of the fall label Z.
+    horizon : float or str
+        H of the fall label Z [s] (:func:`fall_labels`), or :data:`STEP` (:func:`step_labels`).
+    unsensed_s : dict, optional
+        Episode -> when [s] its unannounced pushes began, for :data:`STEP` (see :func:`step_labels`).
 
     Returns
     -------
@@ -176,11 +294,16 @@ def training_table(episodes, limits, horizon_s: float) -> tuple[pd.DataFrame, di
     fall_times_s : dict
         Episode -> time of its fall [s].
     """
+    if horizon != STEP and isinstance(horizon, str):
+        raise ValueError(f"horizon: a time [s] or {STEP!r}, got {horizon!r}")
+    unsensed_s = unsensed_s or {}
     tables, fall_times_s = [], {}
     for episode, log, outcome in episodes:
         if outcome == "diverged":
             continue
-        labelled = factor_labels(fall_labels(log, outcome, horizon_s), limits)
+        rows = (step_labels(log, outcome, unsensed_s.get(episode, ())) if horizon == STEP
+                else fall_labels(log, outcome, horizon))
+        labelled = factor_labels(rows, limits)
         if outcome == "fall":
             fall_times_s[episode] = float(log.loc[log["fall"].astype(bool), "time_s"].iloc[0])
         renamed = labelled.rename(columns=dict(zip(limits.columns, limits.nodes)))

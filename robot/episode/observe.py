@@ -105,7 +105,7 @@ def mean_errors(samples) -> np.ndarray:
     numpy.ndarray
         Four means.
     """
-    if not samples:
+    if len(samples) == 0:
         return np.full(4, np.nan)
     samples = np.asarray(samples)
     counts = np.isfinite(samples).sum(axis=0)

@@ -127,7 +127,8 @@ class LocomotionPolicy:
         step length is speed x step period, the crawl advances half its
         stride per COG shift (0.05 m up to 0.025 m/s, longer above:
         :meth:`~robot.gait.crawl.CrawlWalker.step_length_m`). Step n of the
-        horizon is n such lengths ahead of the robot.
+        horizon lands n + 1 such lengths ahead of the robot, where the laser
+        reads its x5 and x6, as the episode log reads the next step's.
     params : LocomotionParameters
         Table I.
     initial_gait : str
@@ -159,7 +160,8 @@ class LocomotionPolicy:
         """x1..x6 for every gait and step n = 0..N ahead, shape (n_gaits, N + 1, 6).
 
         Ahead of the robot, gait a advances by its step length at its speed
-        (v_n for the gait in use, v_b for the others) per step. The errors
+        (v_n for the gait in use, v_b for the others) per step; step n reads
+        the terrain where it lands, n + 1 step lengths ahead. The errors
         x1..x4 cannot be predicted, so every step keeps the current ones. A
         gait not in use has no errors of its own now: it takes those it last
         had when in use (the current ones until it has been used). The errors
@@ -185,7 +187,7 @@ class LocomotionPolicy:
         for g, gait in enumerate(gaits):
             rows[g, :, :4] = self._last_errors.get(gait, point.errors)
             speed = self.layer.speed_mps if gait == self.layer.gait else self.layer.basis_speed_mps[gait]
-            positions = point.cog_x_m + self._steps * self.step_length_m[gait](speed)
+            positions = point.cog_x_m + (self._steps + 1) * self.step_length_m[gait](speed)
             if point.scan is not None:
                 rows[g, :, 4], rows[g, :, 5] = terrain_ahead(point.scan, positions)
         return rows
