@@ -373,3 +373,33 @@ def test_a_time_step_ends_at_the_next_row_and_a_fall_labels_the_step_under_way()
     labels.add(0.0, np.zeros(6), "biped")
     labels.end(5.0)
     assert labels.counts.dropped_unfinished == 1 and labels.take().empty
+
+
+@pytest.mark.slow
+def test_runs_killed_before_their_checkpoint_resume_with_nothing_lost_or_counted_twice(tmp_path, monkeypatch):
+    whole = online_runs("flat", 2, "hand-set", tmp_path / "whole", duration_s=4.0, batch_rows=10)
+    import learning.online.runs as runs_module
+
+    saves = []
+
+    def killed_at_the_second(counts, path, state=None):  # the process dies as it checkpoints the second run
+        saves.append(state["runs_done"])
+        if len(saves) == 2:
+            raise KeyboardInterrupt
+        return save_counts(counts, path, state)
+
+    monkeypatch.setattr(runs_module, "save_counts", killed_at_the_second)
+    with pytest.raises(KeyboardInterrupt):
+        online_runs("flat", 2, "hand-set", tmp_path / "killed", duration_s=4.0, batch_rows=10)
+    assert len(pd.read_csv(tmp_path / "killed" / "runs.csv")) == 2  # written, but not yet counted
+    monkeypatch.undo()
+    resumed = online_runs("flat", 2, "hand-set", tmp_path / "killed", duration_s=4.0, batch_rows=10)
+    pd.testing.assert_frame_equal(resumed.drop(columns="transitions"), whole.drop(columns="transitions"))
+    again, kept = load_counts(tmp_path / "killed" / "counts.npz"), load_counts(tmp_path / "whole" / "counts.npz")
+    assert again.n_rows == kept.n_rows > 0
+    for node in kept.counts:
+        np.testing.assert_allclose(again.counts[node], kept.counts[node], rtol=0, atol=1e-12)
+    stream = pd.read_parquet(tmp_path / "killed" / "stream.parquet")
+    assert len(stream) == len(pd.read_parquet(tmp_path / "whole" / "stream.parquet")) == round(kept.n_rows)
+    with pytest.raises(InvalidModelError, match="other settings.*forgetting"):
+        online_runs("flat", 3, "hand-set", tmp_path / "killed", duration_s=4.0, batch_rows=10, forgetting=0.99)

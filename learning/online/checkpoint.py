@@ -1,7 +1,9 @@
 """Streaming counts on disk: written whole or not at all, read back with every field checked.
 
 An online-learning run saves its counts after every episode, so that a
-crash loses at most the episode under way. The file is written beside its
+crash loses at most the episode under way; the same file carries the
+run's ``state`` (how many runs it has counted, and what is needed to go
+on), so that the counts and what they include are one record. The file is written beside its
 destination and renamed over it (``os.replace``, atomic on POSIX), so a
 crash while writing leaves the previous checkpoint as it was, never half
 of a new one. Reading checks the format, the structure and every table's
@@ -24,7 +26,7 @@ from learning.online.counts import StreamingCounts
 FORMAT, FORMAT_VERSION = "falling-risk-streaming-counts", 1
 
 
-def save_counts(counts: StreamingCounts, path) -> Path:
+def save_counts(counts: StreamingCounts, path, state: dict | None = None) -> Path:
     """Write ``counts`` (the counts, the prior, the forgetting factor, the structure) to ``path`` (.npz).
 
     Parameters
@@ -32,6 +34,8 @@ def save_counts(counts: StreamingCounts, path) -> Path:
     counts : StreamingCounts
     path : str or os.PathLike
         The file; its suffix becomes ``.npz``.
+    state : dict, optional
+        JSON-ready data written with the counts (:func:`load_checkpoint` reads it back).
 
     Returns
     -------
@@ -50,7 +54,7 @@ def save_counts(counts: StreamingCounts, path) -> Path:
     """
     path = Path(path).with_suffix(".npz")
     structure = counts.structure
-    meta = {"format": FORMAT, "format_version": FORMAT_VERSION, "gaits": list(counts.gaits),
+    meta = {"format": FORMAT, "format_version": FORMAT_VERSION, "gaits": list(counts.gaits), "state": state or {},
             "forgetting": counts.forgetting, "n_rows": counts.n_rows,
             "structure": {"measured": list(structure.measured), "factors": list(structure.factors),
                           "parents": {node: list(p) for node, p in structure.parents.items()},
@@ -88,7 +92,7 @@ def write_whole(path, write) -> Path:
 
 
 def load_counts(path) -> StreamingCounts:
-    """Read counts written by :func:`save_counts`.
+    """Read counts written by :func:`save_counts`, checked as :func:`load_checkpoint` checks them.
 
     Parameters
     ----------
@@ -98,12 +102,30 @@ def load_counts(path) -> StreamingCounts:
     Returns
     -------
     StreamingCounts
+    """
+    return load_checkpoint(path)[0]
+
+
+def load_checkpoint(path) -> tuple[StreamingCounts, dict]:
+    """Read counts and the state written with them by :func:`save_counts`.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The ``.npz`` file.
+
+    Returns
+    -------
+    counts : StreamingCounts
+    state : dict
+        As it was given to :func:`save_counts` (empty if none was).
 
     Raises
     ------
     InvalidModelError
         Naming the file and what is wrong: not such a file, another format or version, a structure that is
-        not valid, a table missing or of the wrong shape, or counts that are negative or not finite.
+        not valid, a table missing or of the wrong shape, counts that are negative or not finite, or a state
+        that is not a mapping.
     """
     path = Path(path)
     try:
@@ -134,4 +156,7 @@ def load_counts(path) -> StreamingCounts:
     if not (isinstance(n_rows, (int, float)) and np.isfinite(n_rows) and n_rows >= 0):
         raise InvalidModelError(f"{path}: n_rows: expected a non-negative number, got {n_rows!r}")
     counts.n_rows = float(n_rows)
-    return counts
+    state = meta.get("state", {})
+    if not isinstance(state, dict):
+        raise InvalidModelError(f"{path}: state: expected a mapping, got {type(state).__name__}")
+    return counts, state

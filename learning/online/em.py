@@ -40,7 +40,7 @@ class OnlineEM:
         The start model's weight: its tables count as this many rows in every parent configuration.
     forgetting : float, default 1.0
         lambda of :class:`StreamingCounts`, per row.
-    chunk_rows : int, default 8192
+    chunk_rows : int, default 1024
         Rows per block of the E-step.
 
     Attributes
@@ -65,7 +65,7 @@ class OnlineEM:
     """
 
     def __init__(self, start: FallingRiskModel, prior_rows: float = 100.0, forgetting: float = 1.0,
-                 chunk_rows: int = 8192):
+                 chunk_rows: int = 1024):
         if not (isinstance(prior_rows, (int, float)) and np.isfinite(prior_rows) and prior_rows > 0):
             raise ValueError(f"prior_rows: a positive number, got {prior_rows!r}")
         structure, limits = start.structure, start.limits
@@ -76,6 +76,34 @@ class OnlineEM:
         self.limits = limits
         self.log_likelihood: list[float] = []
         self._model: FallingRiskModel | None = start
+
+    @classmethod
+    def resume(cls, counts: StreamingCounts, limits, log_likelihood=(), chunk_rows: int = 1024) -> OnlineEM:
+        """The learner whose counts (over their prior) are ``counts``: to go on from a checkpoint.
+
+        Parameters
+        ----------
+        counts : StreamingCounts
+            As :func:`learning.online.checkpoint.load_checkpoint` read them.
+        limits : GaitLimits
+            The model's x_max table.
+        log_likelihood : sequence of float
+            The batches' prequential scores so far.
+        chunk_rows : int
+            Rows per block of the E-step.
+
+        Returns
+        -------
+        OnlineEM
+            Its next step is the one the learner that saved ``counts`` would have taken.
+        """
+        learner = cls.__new__(cls)
+        learner._e_step = _EStep(counts.structure, limits, int(chunk_rows))
+        learner._tables = {node: conditional(counts.counts[node] + counts.prior[node]) for node in counts.fitted}
+        learner.counts, learner.limits = counts, limits
+        learner.log_likelihood = [float(v) for v in log_likelihood]
+        learner._model = None
+        return learner
 
     @property
     def model(self) -> FallingRiskModel:

@@ -26,12 +26,13 @@ import pandas as pd
 
 from falling_risk import FallingRiskModel, load_model, save_model
 from falling_risk.bundled import HANDSET_MODEL, default_model
+from falling_risk.errors import InvalidModelError
 from falling_risk.network import node_states
 from learning.evaluation import EPSILON, classification_scores
 from learning.online.baselines import OnlineLogistic, PgmpyFitUpdate, prequential_risks
-from learning.online.checkpoint import save_counts, write_whole
+from learning.online.checkpoint import load_checkpoint, save_counts, write_whole
 from learning.online.em import OnlineEM
-from learning.online.labels import DelayedLabels
+from learning.online.labels import DelayedLabels, LabelCounts
 from robot.episode.closed_loop import course_config, locomotion_policy
 from robot.episode.measurements import MEASUREMENTS
 from robot.episode.runner import Episode, run_episode
@@ -153,9 +154,13 @@ def online_runs(course: str, runs: int, start: str, out, strategy: str = "both",
     """Run ``runs`` closed-loop runs of ``course``, learning online; write the results to ``out``.
 
     After every run it writes, each file whole or not at all (:func:`~learning.online.checkpoint.write_whole`),
-    ``counts.npz``, ``runs.csv`` (one row per run) and ``stream.parquet`` (every labelled row with its
-    prequential risk), so that a crash loses only the run under way; at the end ``model.bifxml`` and
+    ``stream.parquet`` (every labelled row with its prequential risk), ``runs.csv`` (one row per run) and
+    last ``counts.npz``, which records how many runs its counts hold; at the end ``model.bifxml`` and
     ``model.json`` (the final model), ``learning_curve.png`` and ``summary.json``.
+
+    Started again on a folder that holds a checkpoint of the same settings, it goes on after the last run
+    the checkpoint counted (the other two files are cut back to it): killed at any moment, it loses only
+    the run under way and counts no row twice. A checkpoint of other settings is refused.
 
     Parameters
     ----------
@@ -184,15 +189,23 @@ def online_runs(course: str, runs: int, start: str, out, strategy: str = "both",
     -------
     pandas.DataFrame
         ``runs.csv``'s rows.
+
+    Raises
+    ------
+    InvalidModelError
+        If ``out`` holds a checkpoint of other settings, or results that fall short of its checkpoint.
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     params = LocomotionParameters()
     prior_rows = PRIOR_ROWS[start] if prior_rows is None else prior_rows
-    learner = OnlineEM(start_model(start), prior_rows=prior_rows, forgetting=forgetting)
-    labels = DelayedLabels(learner.counts.structure.measured, learner.counts.gaits, horizon_s=None)
-    table, stream = [], []
-    for run in range(runs):
+    settings = {"course": str(course), "start": start, "strategy": strategy, "first_seed": first_seed,
+                "prior_rows": prior_rows, "forgetting": forgetting, "batch_rows": batch_rows, "duration_s": duration_s}
+    learner, labels, table, stream = _resumed(out, settings)
+    if learner is None:
+        learner = OnlineEM(start_model(start), prior_rows=prior_rows, forgetting=forgetting)
+        labels = DelayedLabels(learner.counts.structure.measured, learner.counts.gaits, horizon_s=None)
+    for run in range(len(table), runs):
         seed = first_seed + run
         policy = OnlineLearningPolicy(locomotion_policy(learner.model, strategy, params), learner, labels, batch_rows)
         episode = run_episode(course_config(course, params, seed, duration_s), policy)
@@ -200,9 +213,11 @@ def online_runs(course: str, runs: int, start: str, out, strategy: str = "both",
         scored = pd.concat(policy.scored, ignore_index=True).assign(run=run) if policy.scored else pd.DataFrame()
         stream.append(scored)
         table.append(_run_row(run, seed, episode, scored))
-        save_counts(learner.counts, out / "counts")
-        write_whole(out / "runs.csv", lambda file: pd.DataFrame(table).to_csv(file, index=False))
         write_whole(out / "stream.parquet", lambda file: pd.concat(stream, ignore_index=True).to_parquet(file))
+        write_whole(out / "runs.csv", lambda file: pd.DataFrame(table).to_csv(file, index=False))
+        save_counts(learner.counts, out / "counts", {"settings": settings, "runs_done": len(table),
+                                                     "log_likelihood": learner.log_likelihood,
+                                                     "labels": asdict(labels.counts)})
     stream = pd.concat(stream, ignore_index=True)
     save_model(learner.model, out / "model")
     runs_table = pd.DataFrame(table)
@@ -213,6 +228,29 @@ def online_runs(course: str, runs: int, start: str, out, strategy: str = "both",
                "labels": asdict(labels.counts), "prequential": prequential_scores(stream, learner.limits)}
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     return runs_table
+
+
+def _resumed(out: Path, settings: dict):
+    """The learner, labels, run rows and stream of the checkpoint in ``out``; (None, None, [], []) if none."""
+    if not (out / "counts.npz").exists():
+        return None, None, [], []
+    counts, state = load_checkpoint(out / "counts.npz")
+    saved = state.get("settings", {})
+    differ = sorted(key for key in settings.keys() | saved.keys() if saved.get(key) != settings.get(key))
+    if differ:
+        raise InvalidModelError(f"{out}: holds online runs of other settings ({', '.join(differ)}: "
+                                f"{[saved.get(k) for k in differ]}, not {[settings.get(k) for k in differ]}); "
+                                "choose another folder")
+    done = int(state["runs_done"])
+    table = pd.read_csv(out / "runs.csv").query("run < @done")
+    stream = pd.read_parquet(out / "stream.parquet")
+    stream = stream[stream["run"] < done] if "run" in stream else stream
+    if len(table) != done:
+        raise InvalidModelError(f"{out}: runs.csv holds {len(table)} of the {done} runs counts.npz counted")
+    learner = OnlineEM.resume(counts, start_model(settings["start"]).limits, state["log_likelihood"])
+    labels = DelayedLabels(counts.structure.measured, counts.gaits, horizon_s=None)
+    labels.counts = LabelCounts(**state["labels"])
+    return learner, labels, table.to_dict(orient="records"), [stream]
 
 
 def prequential_scores(stream: pd.DataFrame, limits) -> dict:
