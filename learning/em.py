@@ -58,7 +58,7 @@ class SoftEvidenceEM(NetworkEstimator):
         Upper bound on EM iterations.
     tolerance : float, default 1e-6
         Stop once the mean log-likelihood per row gains less than this.
-    chunk_rows : int, default 8192
+    chunk_rows : int, default 1024
         Rows per E-step block (memory: rows x configurations x 8 bytes).
 
     Attributes
@@ -86,7 +86,7 @@ class SoftEvidenceEM(NetworkEstimator):
     """
 
     def __init__(self, start: FallingRiskModel, *, prior: str = "bdeu", equivalent_sample_size=5.0,
-                 pseudo_counts=None, max_iterations: int = 50, tolerance: float = 1e-6, chunk_rows: int = 8192):
+                 pseudo_counts=None, max_iterations: int = 50, tolerance: float = 1e-6, chunk_rows: int = 1024):
         self.start = start
         self.prior = prior
         self.equivalent_sample_size = equivalent_sample_size
@@ -222,9 +222,12 @@ class _EStep:
             value = {"gait": gait[:, None, None],
                      **{node: u_config[None, :, i, None] for i, node in enumerate(xs)},
                      **{node: b_config[None, None, :, i] for i, node in enumerate(block)}}
-            joint = prior[:, :, None] * np.ones((1, 1, len(b_config)))
+            per_gait = {**value, "gait": np.arange(len(self.states["gait"]))[:, None, None]}
+            product = np.ones((len(self.states["gait"]), len(u_config), len(b_config)))  # the block's CPTs, per gait
             for factor in block:
-                joint = joint * tables[factor][tuple(value[q] for q in (*self.structure.parents_of(factor), factor))]
+                product = product * tables[factor][tuple(per_gait[q] for q in (*self.structure.parents_of(factor),
+                                                                                factor))]
+            joint = prior[:, :, None] * product[gait]
             marginal = joint.sum(axis=1)  # Pr(block's factors | x): (rows, block states)
             code = _state_code(y_config[:, [factors.index(f) for f in block]])
             weight *= marginal[:, code]
@@ -258,20 +261,34 @@ class _EStep:
 
     def expected_counts(self, data: dict, tables: dict, weights: np.ndarray | None = None):
         """The expected counts of every fitted node's family (each row weighted by ``weights``, 1 by default),
-        and the log-likelihood of all rows."""
+        and the log-likelihood of all rows.
+
+        A family's states are set per row only by the row's gait and Z (the rest of the posterior's axes
+        run over the same states in every row), so the rows' masses are first summed per (gait, Z), in one
+        pass, and only those sums are scattered into the table."""
         counts = {node: np.zeros(tables[node].shape) for node in self.fitted}
         log_likelihood = 0.0
         for rows in self._chunks(data):
             likelihood, masses = self.posterior(data, tables, rows)
             log_likelihood += float(np.log(likelihood).sum())
             for node, (value, mass) in masses.items():
-                if weights is not None:
-                    mass = mass * weights[rows].reshape(-1, *(1,) * (mass.ndim - 1))
                 family = (*self.structure.parents_of(node), node)
-                index = np.ravel_multi_index(tuple(np.broadcast_to(value[v], mass.shape) for v in family),
-                                             counts[node].shape)
-                counts[node] += np.bincount(index.ravel(), weights=mass.ravel(),
-                                            minlength=counts[node].size).reshape(counts[node].shape)
+                per_row = [v for v in family if np.shape(value[v])[0] != 1]  # the gait, Z
+                sizes = tuple(len(self.states[v]) for v in per_row)
+                key = np.zeros(len(mass), dtype=np.intp)
+                for v, size in zip(per_row, sizes):
+                    key = key * size + value[v].reshape(-1)
+                share = np.zeros((len(mass), int(np.prod(sizes))))
+                share[np.arange(len(mass)), key] = 1.0 if weights is None else weights[rows]
+                # (gait, Z) -> the summed masses; einsum's own loop: a BLAS product's threads stall on a busy machine
+                summed = np.einsum("nk,nj->kj", share, mass.reshape(len(mass), -1))
+                for k, codes in enumerate(np.ndindex(*sizes)):
+                    fixed = dict(zip(per_row, codes))
+                    index = np.ravel_multi_index(
+                        tuple(np.broadcast_to(fixed[v] if v in fixed else value[v][0], mass.shape[1:]) for v in family),
+                        counts[node].shape)
+                    counts[node] += np.bincount(index.ravel(), weights=summed[k],
+                                                minlength=counts[node].size).reshape(counts[node].shape)
         return counts, log_likelihood
 
 
