@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from itertools import product
 from typing import Callable, Mapping
 
@@ -13,6 +14,9 @@ from falling_risk.evidence import check_measurements, check_on_missing, raise_no
 from falling_risk.limits import GaitLimits
 from falling_risk.network import build_network, check_network
 from falling_risk.structure import NetworkStructure
+
+#: The ``fall_horizon`` of a model of the risk of one step: Z = a fall during the time step k.
+STEP = "step"
 
 
 class FallingRiskModel:
@@ -43,11 +47,16 @@ class FallingRiskModel:
         Where the CPTs come from, for example ``"hand-set"`` or ``"learned"``.
     factor_meanings : mapping of str to str, optional
         What each factor node Y stands for.
+    fall_horizon : str or float, optional
+        What S is the probability of, for a model learned from falls: ``"step"``, a fall during the time step
+        k the readings were taken for (the risk of one step, which the locomotion layer can compose over the
+        steps it is committed to); a positive number, a fall within that many seconds. None (the default):
+        not the probability of a fall over any one horizon (the hand-set model, on the paper's scale).
 
     Raises
     ------
     InvalidModelError
-        If the limits and the structure disagree on the measured nodes, or
+        If ``fall_horizon`` is none of its values, the limits and the structure disagree on the measured nodes, or
         the network does not pass :func:`falling_risk.network.check_network`.
 
     Examples
@@ -67,7 +76,10 @@ class FallingRiskModel:
         *,
         cpt_source: str,
         factor_meanings: Mapping[str, str] | None = None,
+        fall_horizon: str | float | None = None,
     ):
+        if not is_fall_horizon(fall_horizon):
+            raise InvalidModelError(f"fall_horizon: 'step', a positive number of seconds or None, got {fall_horizon!r}")
         if limits.nodes != structure.measured:
             raise InvalidModelError(
                 f"gait limits cover nodes {list(limits.nodes)}, "
@@ -79,6 +91,7 @@ class FallingRiskModel:
         self.limits = limits
         self.cpt_source = cpt_source
         self.factor_meanings = dict(factor_meanings or {})
+        self.fall_horizon = fall_horizon
         self._evaluator = CompiledEvaluator(network, structure, limits)
 
     @classmethod
@@ -98,7 +111,7 @@ class FallingRiskModel:
         p_true : mapping of str to array_like
             Pr(node = 1 | parents) of every factor and the fall node.
         **metadata
-            ``cpt_source`` and optionally ``factor_meanings``.
+            ``cpt_source`` and optionally ``factor_meanings`` and ``fall_horizon``.
 
         Returns
         -------
@@ -247,3 +260,10 @@ class FallingRiskModel:
         if complete.any():
             out[complete] = of_readings(rows[complete])
         return out
+
+
+def is_fall_horizon(value) -> bool:
+    """True for a ``fall_horizon`` of :class:`FallingRiskModel`: None, :data:`STEP` or a positive finite number."""
+    if value is None or value == STEP:
+        return True
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value) and value > 0

@@ -36,7 +36,7 @@ from pgmpy.readwrite import BIFReader, BIFWriter, XMLBIFReader, XMLBIFWriter
 
 from falling_risk.errors import InvalidModelError
 from falling_risk.limits import GaitLimits, Measurement, check_x_max
-from falling_risk.model import FallingRiskModel
+from falling_risk.model import FallingRiskModel, is_fall_horizon
 from falling_risk.network import renormalise_rounded
 from falling_risk.structure import NetworkStructure
 
@@ -48,7 +48,7 @@ NETWORK_SUFFIXES = {"xmlbif": (".bifxml", ".xmlbif"), "bif": (".bif",)}
 NETWORK_FORMATS = tuple(NETWORK_SUFFIXES)
 _METADATA_KEYS = (
     "format", "format_version", "network_file", "network_format", "network_sha256",
-    "roles", "gaits", "measurements", "factor_meanings", "cpt_source",
+    "roles", "gaits", "measurements", "factor_meanings", "cpt_source", "fall_horizon",
 )
 
 
@@ -110,6 +110,7 @@ def save_model(model: FallingRiskModel, path, format: str = "xmlbif") -> Path:
         ],
         "factor_meanings": model.factor_meanings,
         "cpt_source": model.cpt_source,
+        "fall_horizon": model.fall_horizon,
     }
     stem.parent.mkdir(parents=True, exist_ok=True)
     _atomic_write(network_path, text)
@@ -220,6 +221,10 @@ def _read(path, check_hash: bool) -> _Saved:
     )
     sha256 = meta.value("network_sha256", "64 lowercase hexadecimal digits", _is_sha256)
     roles, limits, cpt_source, factor_meanings = _read_metadata(meta)
+    fall_horizon = meta.data.get("fall_horizon")  # optional: files written before 2026-12-24 have none
+    if not is_fall_horizon(fall_horizon):
+        raise InvalidModelError(f"{meta_path}: 'fall_horizon' must be \"step\", a positive number of seconds "
+                                f"or null, got {_shown(fall_horizon)}")
 
     network_path = meta_path.parent / network_name
     text = _read_text(network_path)
@@ -236,7 +241,8 @@ def _read(path, check_hash: bool) -> _Saved:
             **roles, parents={node: _parents(network, node) for node in network.nodes()}
         )
         model = FallingRiskModel(
-            network, structure, limits, cpt_source=cpt_source, factor_meanings=factor_meanings
+            network, structure, limits, cpt_source=cpt_source, factor_meanings=factor_meanings,
+            fall_horizon=fall_horizon,
         )
     return _Saved(model, metadata, meta_path, text)
 

@@ -208,6 +208,7 @@ def train(config, out_dir, horizons=HORIZONS, workers: int | None = None, split_
         for horizon in horizons:
             entry, model = _horizon(episodes, pushes, split, horizon, hand_set, out, bar)
             model.cpt_source = f"learned from campaign {config.name!r}: {label_of(horizon)}"
+            model.fall_horizon = horizon
             report["horizons"][_name(horizon)] = entry
             chosen = chosen or model
     save_model(chosen, out / "model")

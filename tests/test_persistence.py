@@ -6,14 +6,20 @@ import warnings
 
 import numpy as np
 import pytest
-from pgmpy.readwrite import BIFReader, XMLBIFReader, XMLBIFWriter
-
-from falling_risk import InvalidModelError, RoundedTableWarning, load_model, paper_model, reseal_model, save_model
-from falling_risk import persistence
-from falling_risk.handset import noisy_or
-
 from model_files import edit_metadata, rounded_network_text, saved, set_network_hash, with_cpt
+from pgmpy.readwrite import BIFReader, XMLBIFReader, XMLBIFWriter
 from random_models import random_measurements, random_model
+
+from falling_risk import (
+    InvalidModelError,
+    RoundedTableWarning,
+    load_model,
+    paper_model,
+    persistence,
+    reseal_model,
+    save_model,
+)
+from falling_risk.handset import noisy_or
 
 
 def _same_cpts(a, b):
@@ -122,6 +128,8 @@ def _negative_x_max(data):
         (_set("network_format", "xdsl"), "'network_format' must be one of \\['xmlbif', 'bif'\\], got the string \"xdsl\""),
         (_set("network_file", "m.bif"), "'network_file' must be a plain file name .* ending in .bifxml or .xmlbif"),
         (_set("colour", "red"), "unknown key 'colour'"),
+        (_set("fall_horizon", "5 s"), "'fall_horizon' must be \"step\", a positive number of seconds or null"),
+        (_set("fall_horizon", -1.0), "'fall_horizon' must be"),
     ],
 )
 def test_bad_metadata_is_named(tmp_path, edit, message):
@@ -274,3 +282,15 @@ def test_a_stored_non_uniform_prior_is_refused_on_load(tmp_path, node):
     set_network_hash(network, meta)
     with pytest.raises(InvalidModelError, match=f"CPT of '{node}': the stored prior .* is not uniform"):
         load_model(tmp_path / "m")
+
+
+@pytest.mark.parametrize("fall_horizon", ["step", 1.0, None])
+def test_what_s_is_the_probability_of_reads_back_and_older_files_have_none(tmp_path, fall_horizon):
+    model = paper_model()
+    model.fall_horizon = fall_horizon
+    save_model(model, tmp_path / "m")
+    assert load_model(tmp_path / "m").fall_horizon == fall_horizon
+    edit_metadata(tmp_path / "m.json", lambda data: data.pop("fall_horizon"))  # as written before 2026-12-24
+    assert load_model(tmp_path / "m").fall_horizon is None
+    with pytest.raises(InvalidModelError, match="fall_horizon"):
+        type(model)(model.network, model.structure, model.limits, cpt_source="x", fall_horizon="a while")

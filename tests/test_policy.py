@@ -4,8 +4,10 @@ import numpy as np
 import pytest
 
 from falling_risk import paper_model
+from robot.episode.closed_loop import locomotion_policy
 from robot.episode.policy import DecisionPoint, LocomotionPolicy, SpeedSchedule
-from robot.locomotion.forecast import FallingRiskForecast
+from robot.gait.transition import TRANSITION_GROUND_M
+from robot.locomotion.forecast import FallingRiskForecast, committed_risk
 from robot.sim.laser import LaserRangeFinder, sensor_pose
 from robot.sim.terrain import Flat, Steps, Terrain, build_skeleton
 
@@ -98,3 +100,54 @@ def test_a_gait_not_in_use_keeps_the_errors_it_last_had_in_use(step_scan):
     rows = layer_policy.horizon_measurements(point(step_scan, gait="quadruped", errors=crawling))
     np.testing.assert_array_equal(rows[0, :, :4], np.broadcast_to(walking, (17, 4)))  # biped: its own last errors
     np.testing.assert_array_equal(rows[1, :, :4], np.broadcast_to(crawling, (17, 4)))
+
+
+def test_committed_risk_is_the_risk_of_the_steps_a_change_of_gait_would_cross():
+    rng = np.random.default_rng(0)
+    p = rng.uniform(0.0, 0.3, (2, 30))
+    p[0, 12] = 1.0  # a step certain to end in a fall
+    windows = [5, 9]
+    risk = committed_risk(p, windows, 17)
+    for g, window in enumerate(windows):
+        for n in range(17):
+            assert risk[g, n] == pytest.approx(1 - np.prod(1 - p[g, n:n + window + 1]), abs=1e-11)
+    assert (risk[0, 7:13] > 1 - 1e-11).all() and risk[0, 6] < 1 - 1e-6  # from W steps before it, not before
+    with pytest.raises(ValueError, match="do not reach"):
+        committed_risk(p, [5, 20], 17)
+
+
+class _StepRisk:
+    """A risk of one step: 0.01, and for the biped 0.9 on a step that lands on an edge (x6 > 30 mm)."""
+
+    gaits = ("biped", "quadruped")
+
+    def __call__(self, measurements):
+        edge = measurements[..., 5] > 0.03
+        return np.where(edge & (np.arange(2) == 0)[:, None], 0.9, 0.01)
+
+
+@pytest.mark.parametrize("commitment_m", [0.3, 0.6])
+def test_committed_to_the_ground_a_change_covers_the_biped_hands_over_with_that_ground_left(commitment_m):
+    edge_m = 2.0
+    segments = [Flat(edge_m), Steps((0.05, -0.05), (0.3, 0.3)), Flat(3.0)]
+    handed_over_at = {}
+    for commitment in (commitment_m, None):
+        layer_policy = LocomotionPolicy(_StepRisk(), STEP_LENGTHS_M, commitment_m=commitment)
+        x_m = 0.0
+        while x_m < edge_m:
+            decision = layer_policy.decide(point(scan_of(segments, x_m), x_m))
+            if decision.gait == "quadruped":
+                break
+            x_m += STEP_LENGTHS_M["biped"](decision.speed_mps)
+        handed_over_at[commitment] = x_m
+    assert edge_m - commitment_m - 0.2 < handed_over_at[commitment_m] < edge_m - commitment_m
+    assert handed_over_at[None] >= edge_m  # a risk of one step read as the paper's S: never in time
+
+
+def test_the_closed_loop_commits_a_model_of_one_steps_risk_and_not_the_hand_set_one():
+    step_model = paper_model()
+    step_model.fall_horizon = "step"
+    assert locomotion_policy(step_model).commitment_m == TRANSITION_GROUND_M
+    assert locomotion_policy(paper_model()).commitment_m is None
+    with pytest.raises(ValueError, match="commitment_m"):
+        LocomotionPolicy(_StepRisk(), STEP_LENGTHS_M, commitment_m=-1.0)

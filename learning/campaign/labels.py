@@ -55,6 +55,7 @@ import math
 import numpy as np
 import pandas as pd
 
+from falling_risk.model import STEP  # the horizon of step_labels, and the fall_horizon of its models
 from robot.episode.measurements import MEASUREMENTS
 from robot.episode.observe import MIN_SAMPLES, mean_errors
 from robot.gait.switcher import TRANSITION, WALKING
@@ -64,8 +65,6 @@ LABELLED_OUTCOMES = ("fall", "goal", "timeout")
 #: The modes of the episode log in which the locomotion layer reads Falling Risk.
 ESTIMATING_MODES = ("walking", "stopping")
 SPLITS = ("train", "validation", "test")
-#: The horizon of :func:`step_labels`: Z of one time step k, from one decision point to the next.
-STEP = "step"
 #: Ground truth of a time step: its worst value over the step's samples (the factor is present during the step).
 _STEP_WORST = {"cog_error_true_m": "max", "tilt_error_true_rad": "max", "support_margin_m": "min",
                "step_height_ahead_true_m": "absmax"}

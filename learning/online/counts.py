@@ -176,7 +176,8 @@ class StreamingCounts:
         """
         return {node: conditional(self.counts[node] + self.prior[node])[..., 1] for node in self.fitted}
 
-    def model(self, limits: GaitLimits, cpt_source: str = "learned online") -> FallingRiskModel:
+    def model(self, limits: GaitLimits, cpt_source: str = "learned online",
+              fall_horizon: str | float | None = None) -> FallingRiskModel:
         """A :class:`FallingRiskModel` of the tables now (about 2 ms: a pgmpy network and its compiled evaluator).
 
         Parameters
@@ -185,6 +186,8 @@ class StreamingCounts:
             Its x_max per gait; its gaits must be these counts' gaits.
         cpt_source : str
             Recorded in the model.
+        fall_horizon : str or float, optional
+            What the rows' Z meant (:class:`~falling_risk.FallingRiskModel`), recorded in the model.
 
         Returns
         -------
@@ -192,7 +195,8 @@ class StreamingCounts:
         """
         if tuple(limits.gaits) != self.gaits:
             raise ValueError(f"limits: gaits {list(limits.gaits)} are not the counts' {list(self.gaits)}")
-        return FallingRiskModel.from_tables(self.structure, limits, self.p_true(), cpt_source=cpt_source)
+        return FallingRiskModel.from_tables(self.structure, limits, self.p_true(), cpt_source=cpt_source,
+                                            fall_horizon=fall_horizon)
 
     # --- checks and forgetting ------------------------------------------------------------------------
     def _checked_states(self, states) -> np.ndarray:

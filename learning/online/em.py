@@ -73,12 +73,13 @@ class OnlineEM:
         self._tables = self._e_step.tables(start)  # the E-step's tables until the first step
         prior = {node: prior_rows * table for node, table in self._tables.items()}
         self.counts = StreamingCounts(structure, limits.gaits, prior=prior, forgetting=forgetting)
-        self.limits = limits
+        self.limits, self.fall_horizon = limits, start.fall_horizon
         self.log_likelihood: list[float] = []
         self._model: FallingRiskModel | None = start
 
     @classmethod
-    def resume(cls, counts: StreamingCounts, limits, log_likelihood=(), chunk_rows: int = 1024) -> OnlineEM:
+    def resume(cls, counts: StreamingCounts, limits, log_likelihood=(), fall_horizon=None,
+               chunk_rows: int = 1024) -> OnlineEM:
         """The learner whose counts (over their prior) are ``counts``: to go on from a checkpoint.
 
         Parameters
@@ -89,6 +90,8 @@ class OnlineEM:
             The model's x_max table.
         log_likelihood : sequence of float
             The batches' prequential scores so far.
+        fall_horizon : str or float, optional
+            The start model's (:class:`~falling_risk.FallingRiskModel`).
         chunk_rows : int
             Rows per block of the E-step.
 
@@ -100,7 +103,7 @@ class OnlineEM:
         learner = cls.__new__(cls)
         learner._e_step = _EStep(counts.structure, limits, int(chunk_rows))
         learner._tables = {node: conditional(counts.counts[node] + counts.prior[node]) for node in counts.fitted}
-        learner.counts, learner.limits = counts, limits
+        learner.counts, learner.limits, learner.fall_horizon = counts, limits, fall_horizon
         learner.log_likelihood = [float(v) for v in log_likelihood]
         learner._model = None
         return learner
@@ -109,7 +112,7 @@ class OnlineEM:
     def model(self) -> FallingRiskModel:
         """The model of the tables now (built on first use after a step)."""
         if self._model is None:
-            self._model = self.counts.model(self.limits)
+            self._model = self.counts.model(self.limits, fall_horizon=self.fall_horizon)
         return self._model
 
     def step(self, rows: pd.DataFrame) -> None:

@@ -247,7 +247,8 @@ def _resumed(out: Path, settings: dict):
     stream = stream[stream["run"] < done] if "run" in stream else stream
     if len(table) != done:
         raise InvalidModelError(f"{out}: runs.csv holds {len(table)} of the {done} runs counts.npz counted")
-    learner = OnlineEM.resume(counts, start_model(settings["start"]).limits, state["log_likelihood"])
+    start = start_model(settings["start"])
+    learner = OnlineEM.resume(counts, start.limits, state["log_likelihood"], start.fall_horizon)
     labels = DelayedLabels(counts.structure.measured, counts.gaits, horizon_s=None)
     labels.counts = LabelCounts(**state["labels"])
     return learner, labels, table.to_dict(orient="records"), [stream]

@@ -16,9 +16,11 @@ from __future__ import annotations
 
 from falling_risk import FallingRiskModel, load_model
 from falling_risk.bundled import HANDSET_MODEL
+from falling_risk.model import STEP
 from robot.episode.policy import LocomotionPolicy
 from robot.episode.runner import Episode, EpisodeConfig, run_episode
 from robot.gait.switcher import WALKERS, check_gait
+from robot.gait.transition import TRANSITION_GROUND_M
 from robot.locomotion.forecast import FallingRiskForecast
 from robot.locomotion.parameters import LocomotionParameters
 
@@ -58,7 +60,8 @@ def locomotion_policy(model: FallingRiskModel, strategy: str = "both", params: L
         raise ValueError(f"strategy: expected one of {sorted(STRATEGIES)}, got {strategy!r}")
     selection, speed = STRATEGIES[strategy]
     lengths = {gait: WALKERS[check_gait(gait)].step_length_m for gait in model.gaits}
-    return LocomotionPolicy(FallingRiskForecast(model), lengths, params, initial_gait, selection, speed)
+    commitment_m = TRANSITION_GROUND_M if model.fall_horizon == STEP else None
+    return LocomotionPolicy(FallingRiskForecast(model), lengths, params, initial_gait, selection, speed, commitment_m)
 
 
 def run_course(course: str = "paper_experiment", model: FallingRiskModel | None = None, strategy: str = "both",

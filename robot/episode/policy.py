@@ -23,6 +23,7 @@ from typing import Callable
 import numpy as np
 
 from robot.episode.measurements import MEASUREMENTS
+from robot.locomotion.forecast import committed_risk
 from robot.locomotion.layer import LocomotionLayer
 from robot.locomotion.parameters import LocomotionParameters
 from robot.sim.laser import Scan, terrain_ahead
@@ -134,11 +135,18 @@ class LocomotionPolicy:
     initial_gait : str
     gait_selection, speed_adjustment : bool
         Strategy I and strategy II on or off, to compare as the paper does.
+    commitment_m : float, optional
+        For a forecast of the risk of one step: the level ground [m] a change of gait covers
+        (:data:`robot.gait.transition.TRANSITION_GROUND_M`). The layer then decides on
+        :func:`~robot.locomotion.forecast.committed_risk`, the risk over the steps of gait a within that
+        distance from step n, forecast as far beyond the horizon as it needs. None (the default): on the
+        forecast as it is, the paper's case.
     """
 
     def __init__(self, forecast, step_length_m: dict[str, Callable[[float], float]],
                  params: LocomotionParameters | None = None,
-                 initial_gait: str = "biped", gait_selection: bool = True, speed_adjustment: bool = True):
+                 initial_gait: str = "biped", gait_selection: bool = True, speed_adjustment: bool = True,
+                 commitment_m: float | None = None):
         self.params = params or LocomotionParameters()
         self.layer = LocomotionLayer(self.params, initial_gait, gait_selection, speed_adjustment)
         if tuple(forecast.gaits) != self.layer.gaits:
@@ -146,8 +154,11 @@ class LocomotionPolicy:
         missing = set(self.layer.gaits) - set(step_length_m)
         if missing:
             raise ValueError(f"step_length_m: no step length for gait(s) {sorted(missing)}")
+        if commitment_m is not None and not (np.isfinite(commitment_m) and commitment_m > 0):
+            raise ValueError(f"commitment_m: a positive distance [m] or None, got {commitment_m!r}")
         self.forecast = forecast
         self.step_length_m = dict(step_length_m)
+        self.commitment_m = commitment_m
         self._steps = np.arange(self.params.horizon_steps + 1)
         self._last_errors: dict[str, np.ndarray] = {}  # x1..x4 of each gait at its last decision point
 
@@ -156,8 +167,8 @@ class LocomotionPolicy:
         """The gait in use, as the locomotion layer has it."""
         return self.layer.gait
 
-    def horizon_measurements(self, point: DecisionPoint) -> np.ndarray:
-        """x1..x6 for every gait and step n = 0..N ahead, shape (n_gaits, N + 1, 6).
+    def horizon_measurements(self, point: DecisionPoint, extra_steps: int = 0) -> np.ndarray:
+        """x1..x6 for every gait and step n = 0..N (+ ``extra_steps``) ahead, shape (n_gaits, N + 1 + extra, 6).
 
         Ahead of the robot, gait a advances by its step length at its speed
         (v_n for the gait in use, v_b for the others) per step; step n reads
@@ -175,22 +186,63 @@ class LocomotionPolicy:
         ----------
         point : DecisionPoint
             The decision point: the gait in use, its errors x1..x4, the COG x [m] and the laser scan.
+        extra_steps : int
+            Steps beyond the horizon (for :func:`~robot.locomotion.forecast.committed_risk`).
 
         Returns
         -------
         numpy.ndarray
-            x1..x6 in m, m, rad, rad/s, rad, m; shape (n_gaits, N + 1, 6), gaits in the layer's order.
+            x1..x6 in m, m, rad, rad/s, rad, m; shape (n_gaits, N + 1 + extra_steps, 6), gaits in the
+            layer's order.
         """
         gaits = self.layer.gaits
-        rows = np.full((len(gaits), len(self._steps), 6), np.nan)
+        steps = np.arange(len(self._steps) + extra_steps)
+        rows = np.full((len(gaits), len(steps), 6), np.nan)
         self._last_errors[point.gait] = np.asarray(point.errors, dtype=float)
         for g, gait in enumerate(gaits):
             rows[g, :, :4] = self._last_errors.get(gait, point.errors)
-            speed = self.layer.speed_mps if gait == self.layer.gait else self.layer.basis_speed_mps[gait]
-            positions = point.cog_x_m + (self._steps + 1) * self.step_length_m[gait](speed)
+            positions = point.cog_x_m + (steps + 1) * self._step_length_m(gait)
             if point.scan is not None:
                 rows[g, :, 4], rows[g, :, 5] = terrain_ahead(point.scan, positions)
         return rows
+
+    def commitment_steps(self) -> list[int]:
+        """W_a per gait: the steps of gait a, at its speed, that :attr:`commitment_m` of ground holds.
+
+        Returns
+        -------
+        list of int
+            One per gait, in the layer's order; all 0 without :attr:`commitment_m`.
+        """
+        if self.commitment_m is None:
+            return [0] * len(self.layer.gaits)
+        return [int(np.ceil(self.commitment_m / self._step_length_m(gait) - 1e-9)) for gait in self.layer.gaits]
+
+    def risk(self, point: DecisionPoint) -> tuple[np.ndarray, np.ndarray]:
+        """The risk the layer decides on (n_gaits, N + 1) and the measurements of its steps n = 0..N.
+
+        Parameters
+        ----------
+        point : DecisionPoint
+
+        Returns
+        -------
+        risk : numpy.ndarray
+            The forecast's S(k + n, a), or with :attr:`commitment_m` its committed risk.
+        measurements : numpy.ndarray
+            :meth:`horizon_measurements` of steps 0..N.
+        """
+        windows = self.commitment_steps()
+        measurements = self.horizon_measurements(point, max(windows))
+        risk = self.forecast(measurements)
+        if self.commitment_m is not None:
+            risk = committed_risk(risk, windows, len(self._steps))
+        return risk, measurements[:, :len(self._steps)]
+
+    def _step_length_m(self, gait: str) -> float:
+        """How far [m] gait a advances per step at its speed: v_n for the gait in use, v_b for the others."""
+        speed = self.layer.speed_mps if gait == self.layer.gait else self.layer.basis_speed_mps[gait]
+        return self.step_length_m[gait](speed)
 
     def decide(self, point: DecisionPoint) -> Decision:
         """One decision point: predict, then update (strategy II) and select (strategy I).
@@ -213,8 +265,7 @@ class LocomotionPolicy:
         """
         if point.gait != self.layer.gait:
             raise ValueError(f"point.gait: the robot is in {point.gait!r} but the layer in {self.layer.gait!r}")
-        measurements = self.horizon_measurements(point)
-        risk = self.forecast(measurements)
+        risk, measurements = self.risk(point)
         self.layer.update(risk)
         selection = self.layer.select()
         now = measurements[self.layer.gaits.index(point.gait), 0]

@@ -63,6 +63,11 @@ BENT = (np.nan, 0.46, 1.4, 0.1)
 HANDS_MOVE = (-0.02, 0.50, 1.3, 0.5)
 #: Where the hands touch down from the bent pose, ahead of the soles' middle [m].
 BENT_HAND_X_M = 0.25
+#: The level ground [m] ahead of the robot's COG that a change of gait covers, rounded up: the hands go to 0.45 m
+#: ahead of the soles' middle and the crawl stance settles beyond. On the paper's course a change begun with the
+#: toes at a 50 mm riser had a shank strike the platform 0.08-0.15 m past the riser and the hands carried
+#: 0.27-0.42 m past it (docs/closed_loop.md, case B's trace): about 0.6 m of level ground ahead of the soles' back.
+TRANSITION_GROUND_M = 0.6
 #: Share of the transition's time per segment, biped to quadruped (the reverse runs them backwards).
 _SHARES = {"bend": 0.30, "reach": 0.08, "forward": 0.12, "move_left_hand": 0.14, "move_right_hand": 0.14,
            "settle": 0.14, "hold": 0.08}

@@ -95,3 +95,57 @@ class FallingRiskForecast:
                              f"got {x.shape}")
         gait = np.arange(len(self.gaits))
         return self.model.risk_batch(x, on_missing=self.on_missing)[gait, :, gait]
+
+
+def committed_risk(step_risk: np.ndarray, window_steps, n_steps: int) -> np.ndarray:
+    """The risk of being at step n of each gait: a fall over the steps a change of gait begun there would cross.
+
+    A model of the risk of one step (``fall_horizon="step"``) says how likely
+    step n is to end in a fall. The reward needs more: once at step n in
+    gait a, the robot can leave that gait no sooner than a transition
+    allows, so it is committed to the steps n .. n + W_a, W_a being the
+    transition's ground in steps of gait a. The risk of being there is that
+    of a fall over them, 1 - prod_{m=n}^{n+W_a} (1 - p_m): a dangerous step
+    raises the risk of every step from W_a before it, while a change of
+    gait still fits.
+
+    Parameters
+    ----------
+    step_risk : numpy.ndarray
+        p, the risk of each step, shape (n_gaits, M) with M >= ``n_steps`` + max(W).
+    window_steps : sequence of int
+        W_a per gait, at least 0.
+    n_steps : int
+        N + 1, the steps of the horizon.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (n_gaits, ``n_steps``), in [0, 1].
+
+    Raises
+    ------
+    ValueError
+        If the steps do not reach the last window, or a window is negative.
+
+    Examples
+    --------
+    >>> p = np.array([[0.0, 0.0, 0.5, 0.0, 0.0, 0.0]])
+    >>> committed_risk(p, [2], 3).tolist()  # steps 0..2, each with the two after it
+    [[0.5, 0.5, 0.5]]
+    >>> committed_risk(p, [0], 3).tolist()  # committed to no more than the step itself
+    [[0.0, 0.0, 0.5]]
+    """
+    p = np.asarray(step_risk, dtype=float)
+    windows = np.asarray(window_steps, dtype=int)
+    if windows.shape != (p.shape[0],) or (windows < 0).any():
+        raise ValueError(f"window_steps: one count >= 0 per gait ({p.shape[0]}), got {window_steps!r}")
+    if p.shape[1] < n_steps + windows.max():
+        raise ValueError(f"step_risk: {p.shape[1]} steps do not reach step {n_steps - 1} + {windows.max()}")
+    # log Pr(no fall) per step, a certain fall (p = 1) read as 1e-12 from it so that the sums stay finite
+    log_survival = np.log1p(-np.clip(p, 0.0, 1.0 - 1e-12))
+    before = np.concatenate([np.zeros((p.shape[0], 1)), np.cumsum(log_survival, axis=1)], axis=1)
+    start = np.arange(n_steps)[None, :]
+    end = start + windows[:, None] + 1
+    rows = np.arange(p.shape[0])[:, None]
+    return 0.0 - np.expm1(before[rows, end] - before[rows, start])
