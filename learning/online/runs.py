@@ -201,10 +201,10 @@ def online_runs(course: str, runs: int, start: str, out, strategy: str = "both",
     prior_rows = PRIOR_ROWS[start] if prior_rows is None else prior_rows
     settings = {"course": str(course), "start": start, "strategy": strategy, "first_seed": first_seed,
                 "prior_rows": prior_rows, "forgetting": forgetting, "batch_rows": batch_rows, "duration_s": duration_s}
-    learner, labels, table, stream = _resumed(out, settings)
-    if learner is None:
-        learner = OnlineEM(start_model(start), prior_rows=prior_rows, forgetting=forgetting)
-        labels = DelayedLabels(learner.counts.structure.measured, learner.counts.gaits, horizon_s=None)
+    learner, label_counts, table, stream = _resumed(out, settings)
+    learner = learner or OnlineEM(start_model(start), prior_rows=prior_rows, forgetting=forgetting)
+    labels = DelayedLabels(learner.counts.structure.measured, learner.counts.gaits, horizon_s=None)
+    labels.counts = label_counts
     for run in range(len(table), runs):
         seed = first_seed + run
         policy = OnlineLearningPolicy(locomotion_policy(learner.model, strategy, params), learner, labels, batch_rows)
@@ -231,9 +231,10 @@ def online_runs(course: str, runs: int, start: str, out, strategy: str = "both",
 
 
 def _resumed(out: Path, settings: dict):
-    """The learner, labels, run rows and stream of the checkpoint in ``out``; (None, None, [], []) if none."""
+    """The learner, label counts, run rows and stream of the checkpoint in ``out``; (None, LabelCounts(), [], [])
+    if none."""
     if not (out / "counts.npz").exists():
-        return None, None, [], []
+        return None, LabelCounts(), [], []
     counts, state = load_checkpoint(out / "counts.npz")
     saved = state.get("settings", {})
     differ = sorted(key for key in settings.keys() | saved.keys() if saved.get(key) != settings.get(key))
@@ -249,9 +250,7 @@ def _resumed(out: Path, settings: dict):
         raise InvalidModelError(f"{out}: runs.csv holds {len(table)} of the {done} runs counts.npz counted")
     start = start_model(settings["start"])
     learner = OnlineEM.resume(counts, start.limits, state["log_likelihood"], start.fall_horizon)
-    labels = DelayedLabels(counts.structure.measured, counts.gaits, horizon_s=None)
-    labels.counts = LabelCounts(**state["labels"])
-    return learner, labels, table.to_dict(orient="records"), [stream]
+    return learner, LabelCounts(**state["labels"]), table.to_dict(orient="records"), [stream]
 
 
 def prequential_scores(stream: pd.DataFrame, limits) -> dict:
