@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from itertools import product
-from typing import Callable, Mapping
+from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -52,11 +52,16 @@ class FallingRiskModel:
         k the readings were taken for (the risk of one step, which the locomotion layer can compose over the
         steps it is committed to); a positive number, a fall within that many seconds. None (the default):
         not the probability of a fall over any one horizon (the hand-set model, on the paper's scale).
+    typical_readings : mapping of str to sequence of float, optional
+        Per gait, one reading per measured node: what that gait usually reads (for a learned model, the median
+        of its training rows). The locomotion layer forecasts a gait not in use on its typical errors, as it
+        has no errors of its own to read. None (the default, the hand-set model): not known.
 
     Raises
     ------
     InvalidModelError
-        If ``fall_horizon`` is none of its values, the limits and the structure disagree on the measured nodes, or
+        If ``fall_horizon`` is none of its values, ``typical_readings`` is not one finite reading per gait and
+        measured node, the limits and the structure disagree on the measured nodes, or
         the network does not pass :func:`falling_risk.network.check_network`.
 
     Examples
@@ -77,6 +82,7 @@ class FallingRiskModel:
         cpt_source: str,
         factor_meanings: Mapping[str, str] | None = None,
         fall_horizon: str | float | None = None,
+        typical_readings: Mapping[str, Sequence[float]] | None = None,
     ):
         if not is_fall_horizon(fall_horizon):
             raise InvalidModelError(f"fall_horizon: 'step', a positive number of seconds or None, got {fall_horizon!r}")
@@ -92,6 +98,7 @@ class FallingRiskModel:
         self.cpt_source = cpt_source
         self.factor_meanings = dict(factor_meanings or {})
         self.fall_horizon = fall_horizon
+        self.typical_readings = typical_readings
         self._evaluator = CompiledEvaluator(network, structure, limits)
 
     @classmethod
@@ -111,13 +118,34 @@ class FallingRiskModel:
         p_true : mapping of str to array_like
             Pr(node = 1 | parents) of every factor and the fall node.
         **metadata
-            ``cpt_source`` and optionally ``factor_meanings`` and ``fall_horizon``.
+            ``cpt_source`` and optionally ``factor_meanings``, ``fall_horizon`` and ``typical_readings``.
 
         Returns
         -------
         FallingRiskModel
         """
         return cls(build_network(structure, limits.gaits, p_true), structure, limits, **metadata)
+
+    @property
+    def typical_readings(self) -> dict[str, tuple[float, ...]] | None:
+        """Per gait, what it usually reads on each measured node (None: not known); set it to a mapping or None."""
+        return self._typical_readings
+
+    @typical_readings.setter
+    def typical_readings(self, readings: Mapping[str, Sequence[float]] | None) -> None:
+        if readings is None:
+            self._typical_readings = None
+            return
+        nodes = self.structure.measured
+        try:
+            table = {gait: tuple(float(v) for v in readings[gait]) for gait in self.gaits}
+        except (KeyError, TypeError, ValueError):
+            table = None
+        if (table is None or set(readings) != set(self.gaits)
+                or any(len(row) != len(nodes) or not all(map(math.isfinite, row)) for row in table.values())):
+            raise InvalidModelError(f"typical_readings: one finite reading per measured node {list(nodes)} for each "
+                                    f"of the gaits {list(self.gaits)}, got {readings!r}")
+        self._typical_readings = table
 
     @property
     def network(self):

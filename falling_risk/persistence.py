@@ -4,8 +4,8 @@
 by pgmpy and reads back in pgmpy and in other BN tools; ``NAME.xmlbif``
 files written by earlier versions still load. ``NAME.json`` holds what those
 formats cannot: node roles, what each x_i measures with its unit, x_max per
-gait, where the CPTs come from, a format version, and the SHA-256 of the
-network file.
+gait (and, for a learned model, the reading typical of each gait), where
+the CPTs come from, a format version, and the SHA-256 of the network file.
 
 Each file is written to a temporary file in the same folder and moved into
 place with ``os.replace``, so an interrupted save never leaves a half file in
@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import os
 import re
 import tempfile
@@ -85,7 +86,7 @@ def save_model(model: FallingRiskModel, path, format: str = "xmlbif") -> Path:
     stem, meta_path = _paths(path)
     network_path = stem.with_name(stem.name + NETWORK_SUFFIXES[format][0])
     text = str(XMLBIFWriter(model.network)) if format == "xmlbif" else str(BIFWriter(model.network))
-    structure = model.structure
+    structure, typical = model.structure, model.typical_readings
     metadata = {
         "format": FORMAT,
         "format_version": FORMAT_VERSION,
@@ -105,6 +106,7 @@ def save_model(model: FallingRiskModel, path, format: str = "xmlbif") -> Path:
                 "quantity": m.quantity,
                 "unit": m.unit,
                 "x_max": {g: model.limits.x_max[g][i] for g in model.gaits},
+                **({"typical": {g: typical[g][i] for g in model.gaits}} if typical else {}),
             }
             for i, m in enumerate(model.limits.measurements)
         ],
@@ -220,7 +222,7 @@ def _read(path, check_hash: bool) -> _Saved:
         lambda v: _is_plain_file_name(v) and Path(v).suffix in suffixes,
     )
     sha256 = meta.value("network_sha256", "64 lowercase hexadecimal digits", _is_sha256)
-    roles, limits, cpt_source, factor_meanings = _read_metadata(meta)
+    roles, limits, cpt_source, factor_meanings, typical_readings = _read_metadata(meta)
     fall_horizon = meta.data.get("fall_horizon")  # optional: files written before 2026-12-24 have none
     if not is_fall_horizon(fall_horizon):
         raise InvalidModelError(f"{meta_path}: 'fall_horizon' must be \"step\", a positive number of seconds "
@@ -242,7 +244,7 @@ def _read(path, check_hash: bool) -> _Saved:
         )
         model = FallingRiskModel(
             network, structure, limits, cpt_source=cpt_source, factor_meanings=factor_meanings,
-            fall_horizon=fall_horizon,
+            fall_horizon=fall_horizon, typical_readings=typical_readings,
         )
     return _Saved(model, metadata, meta_path, text)
 
@@ -257,7 +259,7 @@ def _named(source: str):
 
 
 def _read_metadata(meta: "_Fields"):
-    """Roles, gait limits, CPT source and factor meanings from the checked metadata."""
+    """Roles, gait limits, CPT source, factor meanings and typical readings (or None) from the checked metadata."""
     roles = meta.object("roles")
     roles.only(("measured", "factors", "fall", "gait"))
     measured = roles.value("measured", _NAMES, _is_names)
@@ -272,9 +274,9 @@ def _read_metadata(meta: "_Fields"):
         NetworkStructure(**structure_roles)  # the roles alone: no node named twice
     gaits = meta.value("gaits", _NAMES, _is_names)
     entries = meta.objects("measurements")
-    measurements, x_max = [], {g: [] for g in gaits}
+    measurements, x_max, typical = [], {g: [] for g in gaits}, {g: [] for g in gaits}
     for entry in entries:
-        entry.only(("node", "quantity", "unit", "x_max"))
+        entry.only(("node", "quantity", "unit", "x_max", "typical"))
         measurements.append(
             Measurement(entry.value("node", _NAME, _is_name), entry.value("quantity", _TEXT, _is_text),
                         entry.value("unit", _TEXT, _is_text))
@@ -284,6 +286,15 @@ def _read_metadata(meta: "_Fields"):
         for gait in gaits:
             value = table.value(gait, "a number", _is_number)
             x_max[gait].append(check_x_max(value, f"{meta.file}: '{table.name(gait)}'"))
+        if "typical" in entry.data:  # optional: files written before 2026-12-24 have none
+            table = entry.object("typical")
+            table.only(gaits)
+            for gait in gaits:
+                typical[gait].append(table.value(gait, "a finite number", _is_finite_number))
+    described = sum("typical" in entry.data for entry in entries)
+    if described not in (0, len(entries)):
+        raise InvalidModelError(f"{meta.file}: 'measurements' must give a 'typical' reading for every node or none, "
+                                f"got {described} of {len(entries)}")
     nodes = [m.node for m in measurements]
     if nodes != measured:
         raise InvalidModelError(
@@ -294,7 +305,8 @@ def _read_metadata(meta: "_Fields"):
     meanings.only(factors)
     factor_meanings = {y: meanings.value(y, _TEXT, _is_text) for y in factors if y in meanings.data}
     cpt_source = meta.value("cpt_source", _TEXT, _is_text)
-    return structure_roles, GaitLimits(tuple(measurements), x_max), cpt_source, factor_meanings
+    return (structure_roles, GaitLimits(tuple(measurements), x_max), cpt_source, factor_meanings,
+            typical if described else None)
 
 
 def _paths(path) -> tuple[Path, Path]:
@@ -396,6 +408,10 @@ def _is_integer(value) -> bool:
 
 def _is_number(value) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _is_finite_number(value) -> bool:
+    return _is_number(value) and math.isfinite(value)
 
 
 def _is_sha256(value) -> bool:

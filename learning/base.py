@@ -115,6 +115,41 @@ def most_probable_states(rows: pd.DataFrame, limits: GaitLimits) -> pd.DataFrame
     return rows.assign(**{node: (p[:, i] > 0.5).astype(int) for i, node in enumerate(limits.nodes)})
 
 
+def typical_readings(rows: pd.DataFrame, gaits, measured) -> dict[str, list[float]] | None:
+    """Per gait, the median of each measured node's readings in its rows: what the gait usually reads.
+
+    The locomotion layer forecasts a gait not in use on these
+    (:attr:`falling_risk.FallingRiskModel.typical_readings`). The median, as a
+    gait's readings are skewed: the last steps before a fall are a few rows
+    of large errors.
+
+    Parameters
+    ----------
+    rows : pandas.DataFrame
+        The training table (the measured nodes' columns and ``gait``).
+    gaits : sequence of str
+    measured : sequence of str
+        The measured nodes, in the model's order.
+
+    Returns
+    -------
+    dict of str to list of float, or None
+        None if a gait has no row, or no finite reading of a node.
+
+    Examples
+    --------
+    >>> rows = pd.DataFrame({"X1": [0.01, 0.02, 0.30], "gait": ["biped"] * 3})
+    >>> typical_readings(rows, ["biped"], ["X1"])
+    {'biped': [0.02]}
+    >>> typical_readings(rows, ["biped", "quadruped"], ["X1"]) is None
+    True
+    """
+    medians = rows.groupby("gait")[list(measured)].median()
+    if not set(gaits) <= set(medians.index) or medians.loc[list(gaits)].isna().any(axis=None):
+        return None
+    return {gait: medians.loc[gait].astype(float).tolist() for gait in gaits}
+
+
 def falling_risk_of_rows(model: FallingRiskModel, rows: pd.DataFrame) -> np.ndarray:
     """S of each row's own gait under ``model``: its Falling Risk given the row's readings.
 

@@ -38,7 +38,7 @@ from falling_risk.cli import markdown_table
 from falling_risk.model import FallingRiskModel
 from falling_risk.progress import progress as progress_bar
 from falling_risk.structure import NetworkStructure
-from learning.base import InvalidTrainingDataError
+from learning.base import InvalidTrainingDataError, typical_readings
 from learning.baselines import FixedModel, ReadingsClassifier, ThresholdRule
 from learning.campaign import load_logs, load_manifest, run_campaign
 from learning.campaign.conditions import CampaignConfig, load_campaign_config
@@ -284,7 +284,9 @@ def _horizon(episodes, pushes: dict, split: dict, horizon, hand_set: FallingRisk
     else:
         entry["scores"] = "the test episodes hold no fall (or nothing but falls): nothing to score"
     done("scores")
-    return entry, networks[best].model_
+    model = networks[best].model_
+    model.typical_readings = typical_readings(train_rows, model.gaits, model.structure.measured)
+    return entry, model
 
 
 def _markdown(report: dict) -> str:

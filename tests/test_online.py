@@ -161,6 +161,18 @@ def test_stepwise_em_moves_towards_the_world_it_observes():
     assert len(learner.log_likelihood) == 10 and learner.log_likelihood[-1] > learner.log_likelihood[0]
 
 
+def test_the_learned_models_keep_what_the_start_model_says_s_is_and_its_typical_readings():
+    start = paper_model()
+    start.fall_horizon = "step"
+    start.typical_readings = {"biped": [0.02, 0.004, 0.004, 0.06, 0.0, 0.007], "quadruped": [0.017] * 6}
+    learner = OnlineEM(start)
+    learner.step(observed_rows(MODEL, 50, seed=4))
+    resumed = OnlineEM.resume(learner.counts, start, learner.log_likelihood)
+    for model in (learner.model, resumed.model):
+        assert model.fall_horizon == "step" and model.typical_readings == start.typical_readings
+    assert resumed.model.risk([0.01] * 6) == pytest.approx(learner.model.risk([0.01] * 6), abs=1e-15)
+
+
 def test_a_nan_reading_is_refused_by_name_and_not_counted():
     learner = OnlineEM(MODEL)
     rows = observed_rows(MODEL, 20, seed=3)

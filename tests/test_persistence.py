@@ -294,3 +294,50 @@ def test_what_s_is_the_probability_of_reads_back_and_older_files_have_none(tmp_p
     assert load_model(tmp_path / "m").fall_horizon is None
     with pytest.raises(InvalidModelError, match="fall_horizon"):
         type(model)(model.network, model.structure, model.limits, cpt_source="x", fall_horizon="a while")
+
+
+TYPICAL = {"biped": [0.018, 0.004, 0.004, 0.06, 0.0, 0.007], "quadruped": [0.017, 0.006, 0.004, 0.036, 0.0, 0.009]}
+
+
+def _typical_of_one_node_dropped(data):
+    del data["measurements"][2]["typical"]
+
+
+def _typical_not_a_number(value):
+    return lambda data: data["measurements"][0]["typical"].update({"quadruped": value})
+
+
+def test_typical_readings_read_back_and_older_files_have_none(tmp_path):
+    model = paper_model()
+    model.typical_readings = TYPICAL
+    save_model(model, tmp_path / "m")
+    assert load_model(tmp_path / "m").typical_readings == {gait: tuple(row) for gait, row in TYPICAL.items()}
+    edit_metadata(tmp_path / "m.json", lambda data: [entry.pop("typical") for entry in data["measurements"]])
+    assert load_model(tmp_path / "m").typical_readings is None  # as written before 2026-12-24
+
+
+@pytest.mark.parametrize("edit, message", [
+    (_typical_of_one_node_dropped, "'typical' reading for every node or none, got 5 of 6"),
+    (_typical_not_a_number("small"), r"'measurements\[0\]\.typical\.quadruped' must be a finite number"),
+    (_typical_not_a_number(float("nan")), r"'measurements\[0\]\.typical\.quadruped' must be a finite number"),
+])
+def test_bad_typical_readings_are_named(tmp_path, edit, message):
+    model = paper_model()
+    model.typical_readings = TYPICAL
+    save_model(model, tmp_path / "m")
+    edit_metadata(tmp_path / "m.json", edit)
+    with pytest.raises(InvalidModelError, match=message):
+        load_model(tmp_path / "m")
+
+
+@pytest.mark.parametrize("readings", [
+    {"biped": TYPICAL["biped"]},  # a gait missing
+    {**TYPICAL, "quadruped": TYPICAL["quadruped"][:5]},  # a node missing
+    {**TYPICAL, "quadruped": [float("nan")] * 6},
+    {**TYPICAL, "crawl": TYPICAL["biped"]},  # a gait the model does not have
+])
+def test_a_model_refuses_typical_readings_that_are_not_one_per_gait_and_node(readings):
+    model = paper_model()
+    with pytest.raises(InvalidModelError, match="typical_readings: one finite reading per measured node"):
+        model.typical_readings = readings
+    assert model.typical_readings is None

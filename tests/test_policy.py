@@ -102,6 +102,29 @@ def test_a_gait_not_in_use_keeps_the_errors_it_last_had_in_use(step_scan):
     np.testing.assert_array_equal(rows[1, :, :4], np.broadcast_to(crawling, (17, 4)))
 
 
+def test_with_typical_errors_a_gait_not_in_use_is_forecast_on_them(step_scan):
+    typical = {"biped": [0.018, 0.004, 0.004, 0.06], "quadruped": [0.017, 0.006, 0.004, 0.036]}
+    layer_policy = LocomotionPolicy(FallingRiskForecast(paper_model()), STEP_LENGTHS_M, typical_errors=typical)
+    stumbling = np.array([0.05, 0.02, 0.07, 0.27])  # a biped against a riser
+    rows = layer_policy.horizon_measurements(point(step_scan, errors=stumbling))
+    np.testing.assert_array_equal(rows[0, :, :4], np.broadcast_to(stumbling, (17, 4)))
+    np.testing.assert_array_equal(rows[1, :, :4], np.broadcast_to(typical["quadruped"], (17, 4)))
+    np.testing.assert_array_equal(rows[1, :, 4:], layer_policy.horizon_measurements(point(step_scan))[1, :, 4:])
+    with pytest.raises(ValueError, match=r"typical_errors: no x1..x4 for gait\(s\) \['quadruped'\]"):
+        LocomotionPolicy(_StepRisk(), STEP_LENGTHS_M, typical_errors={"biped": typical["biped"]})
+    with pytest.raises(ValueError, match="typical_errors: four finite readings"):
+        LocomotionPolicy(_StepRisk(), STEP_LENGTHS_M, typical_errors={**typical, "quadruped": [0.0, np.nan, 0, 0]})
+
+
+def test_the_closed_loop_forecasts_a_gait_not_in_use_on_the_models_typical_errors():
+    model = paper_model()
+    assert locomotion_policy(model).typical_errors is None  # the hand-set model: none known
+    model.typical_readings = {"biped": [0.01, 0.02, 0.03, 0.04, 0.0, 0.0], "quadruped": [0.05, 0.06, 0.07, 0.08, 0, 0]}
+    typical = locomotion_policy(model).typical_errors
+    np.testing.assert_array_equal(typical["quadruped"], [0.05, 0.06, 0.07, 0.08])
+    np.testing.assert_array_equal(typical["biped"], [0.01, 0.02, 0.03, 0.04])
+
+
 def test_committed_risk_is_the_risk_of_the_steps_a_change_of_gait_would_cross():
     rng = np.random.default_rng(0)
     p = rng.uniform(0.0, 0.3, (2, 30))

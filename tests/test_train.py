@@ -42,6 +42,8 @@ def test_it_writes_the_model_its_report_and_the_config_it_came_from(trained):
     assert model.cpt_source == "learned from campaign 'tiny_training': Z = a fall during the time step k"
     risk = model.risk([0.01, 0.005, 0.02, 0.05, 0.0, 0.0])
     assert all(0.0 < s < 1.0 for s in risk.values())
+    assert model.fall_horizon == "step"
+    assert model.typical_readings is None  # a campaign of the biped alone: what the quadruped reads is not known
     assert CampaignConfig.from_toml(out / "campaign.toml").values == load_campaign_config("tiny_training").values
     text = (out / "report.md").read_text()
     for model_name in ("learned network", "hand-set", "logistic", "boosting", "threshold"):

@@ -177,7 +177,7 @@ class StreamingCounts:
         return {node: conditional(self.counts[node] + self.prior[node])[..., 1] for node in self.fitted}
 
     def model(self, limits: GaitLimits, cpt_source: str = "learned online",
-              fall_horizon: str | float | None = None) -> FallingRiskModel:
+              fall_horizon: str | float | None = None, typical_readings=None) -> FallingRiskModel:
         """A :class:`FallingRiskModel` of the tables now (about 2 ms: a pgmpy network and its compiled evaluator).
 
         Parameters
@@ -188,6 +188,8 @@ class StreamingCounts:
             Recorded in the model.
         fall_horizon : str or float, optional
             What the rows' Z meant (:class:`~falling_risk.FallingRiskModel`), recorded in the model.
+        typical_readings : mapping of str to sequence of float, optional
+            Per gait, what it usually reads (:class:`~falling_risk.FallingRiskModel`), recorded in the model.
 
         Returns
         -------
@@ -196,7 +198,7 @@ class StreamingCounts:
         if tuple(limits.gaits) != self.gaits:
             raise ValueError(f"limits: gaits {list(limits.gaits)} are not the counts' {list(self.gaits)}")
         return FallingRiskModel.from_tables(self.structure, limits, self.p_true(), cpt_source=cpt_source,
-                                            fall_horizon=fall_horizon)
+                                            fall_horizon=fall_horizon, typical_readings=typical_readings)
 
     # --- checks and forgetting ------------------------------------------------------------------------
     def _checked_states(self, states) -> np.ndarray:

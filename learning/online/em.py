@@ -45,6 +45,9 @@ class OnlineEM:
 
     Attributes
     ----------
+    start : FallingRiskModel
+        The model the counts started from; every model of the counts takes its x_max table, its
+        ``fall_horizon`` and its typical readings.
     counts : StreamingCounts
         The expected counts so far, over the start model's prior.
     log_likelihood : list of float
@@ -73,12 +76,12 @@ class OnlineEM:
         self._tables = self._e_step.tables(start)  # the E-step's tables until the first step
         prior = {node: prior_rows * table for node, table in self._tables.items()}
         self.counts = StreamingCounts(structure, limits.gaits, prior=prior, forgetting=forgetting)
-        self.limits, self.fall_horizon = limits, start.fall_horizon
+        self.start = start
         self.log_likelihood: list[float] = []
         self._model: FallingRiskModel | None = start
 
     @classmethod
-    def resume(cls, counts: StreamingCounts, limits, log_likelihood=(), fall_horizon=None,
+    def resume(cls, counts: StreamingCounts, start: FallingRiskModel, log_likelihood=(),
                chunk_rows: int = 1024) -> OnlineEM:
         """The learner whose counts (over their prior) are ``counts``: to go on from a checkpoint.
 
@@ -86,12 +89,10 @@ class OnlineEM:
         ----------
         counts : StreamingCounts
             As :func:`learning.online.checkpoint.load_checkpoint` read them.
-        limits : GaitLimits
-            The model's x_max table.
+        start : FallingRiskModel
+            The model the counts started from: its x_max table, ``fall_horizon`` and typical readings.
         log_likelihood : sequence of float
             The batches' prequential scores so far.
-        fall_horizon : str or float, optional
-            The start model's (:class:`~falling_risk.FallingRiskModel`).
         chunk_rows : int
             Rows per block of the E-step.
 
@@ -101,9 +102,9 @@ class OnlineEM:
             Its next step is the one the learner that saved ``counts`` would have taken.
         """
         learner = cls.__new__(cls)
-        learner._e_step = _EStep(counts.structure, limits, int(chunk_rows))
+        learner._e_step = _EStep(counts.structure, start.limits, int(chunk_rows))
         learner._tables = {node: conditional(counts.counts[node] + counts.prior[node]) for node in counts.fitted}
-        learner.counts, learner.limits, learner.fall_horizon = counts, limits, fall_horizon
+        learner.counts, learner.start = counts, start
         learner.log_likelihood = [float(v) for v in log_likelihood]
         learner._model = None
         return learner
@@ -112,7 +113,9 @@ class OnlineEM:
     def model(self) -> FallingRiskModel:
         """The model of the tables now (built on first use after a step)."""
         if self._model is None:
-            self._model = self.counts.model(self.limits, fall_horizon=self.fall_horizon)
+            start = self.start
+            self._model = self.counts.model(start.limits, fall_horizon=start.fall_horizon,
+                                            typical_readings=start.typical_readings)
         return self._model
 
     def step(self, rows: pd.DataFrame) -> None:

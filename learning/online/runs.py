@@ -225,7 +225,7 @@ def online_runs(course: str, runs: int, start: str, out, strategy: str = "both",
     summary = {"course": course, "start": start, "strategy": strategy, "runs": runs, "first_seed": first_seed,
                "prior_rows": prior_rows, "forgetting": forgetting, "batch_rows": batch_rows,
                "horizon": "the time step k: until the next decision point", "falls": int(runs_table["fell"].sum()),
-               "labels": asdict(labels.counts), "prequential": prequential_scores(stream, learner.limits)}
+               "labels": asdict(labels.counts), "prequential": prequential_scores(stream, learner.start.limits)}
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     return runs_table
 
@@ -249,7 +249,7 @@ def _resumed(out: Path, settings: dict):
     if len(table) != done:
         raise InvalidModelError(f"{out}: runs.csv holds {len(table)} of the {done} runs counts.npz counted")
     start = start_model(settings["start"])
-    learner = OnlineEM.resume(counts, start.limits, state["log_likelihood"], start.fall_horizon)
+    learner = OnlineEM.resume(counts, start, state["log_likelihood"])
     return learner, LabelCounts(**state["labels"]), table.to_dict(orient="records"), [stream]
 
 

@@ -36,6 +36,10 @@ def locomotion_policy(model: FallingRiskModel, strategy: str = "both", params: L
                       initial_gait: str = "biped") -> LocomotionPolicy:
     """The closed loop on ``model``: the locomotion layer deciding on its Falling Risk at every decision point.
 
+    A model of the risk of one step (``fall_horizon="step"``) is read as its committed risk over
+    :data:`~robot.gait.transition.TRANSITION_GROUND_M`; a model's typical readings give the x1..x4 of a gait
+    not in use.
+
     Parameters
     ----------
     model : FallingRiskModel
@@ -61,7 +65,10 @@ def locomotion_policy(model: FallingRiskModel, strategy: str = "both", params: L
     selection, speed = STRATEGIES[strategy]
     lengths = {gait: WALKERS[check_gait(gait)].step_length_m for gait in model.gaits}
     commitment_m = TRANSITION_GROUND_M if model.fall_horizon == STEP else None
-    return LocomotionPolicy(FallingRiskForecast(model), lengths, params, initial_gait, selection, speed, commitment_m)
+    typical = model.typical_readings
+    typical_errors = None if typical is None else {gait: typical[gait][:4] for gait in model.gaits}
+    return LocomotionPolicy(FallingRiskForecast(model), lengths, params, initial_gait, selection, speed, commitment_m,
+                            typical_errors)
 
 
 def run_course(course: str = "paper_experiment", model: FallingRiskModel | None = None, strategy: str = "both",

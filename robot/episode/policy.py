@@ -18,7 +18,7 @@ and the speed of the next step. Two policies:
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -141,12 +141,16 @@ class LocomotionPolicy:
         :func:`~robot.locomotion.forecast.committed_risk`, the risk over the steps of gait a within that
         distance from step n, forecast as far beyond the horizon as it needs. None (the default): on the
         forecast as it is, the paper's case.
+    typical_errors : mapping of str to sequence of float, optional
+        Per gait, the x1..x4 it usually reads (a learned model's
+        :attr:`~falling_risk.FallingRiskModel.typical_readings`): a gait not in use is forecast on them. None
+        (the default): on the errors it last had in use (see :meth:`horizon_measurements`).
     """
 
     def __init__(self, forecast, step_length_m: dict[str, Callable[[float], float]],
                  params: LocomotionParameters | None = None,
                  initial_gait: str = "biped", gait_selection: bool = True, speed_adjustment: bool = True,
-                 commitment_m: float | None = None):
+                 commitment_m: float | None = None, typical_errors: Mapping[str, Sequence[float]] | None = None):
         self.params = params or LocomotionParameters()
         self.layer = LocomotionLayer(self.params, initial_gait, gait_selection, speed_adjustment)
         if tuple(forecast.gaits) != self.layer.gaits:
@@ -156,6 +160,7 @@ class LocomotionPolicy:
             raise ValueError(f"step_length_m: no step length for gait(s) {sorted(missing)}")
         if commitment_m is not None and not (np.isfinite(commitment_m) and commitment_m > 0):
             raise ValueError(f"commitment_m: a positive distance [m] or None, got {commitment_m!r}")
+        self.typical_errors = None if typical_errors is None else _checked_errors(typical_errors, self.layer.gaits)
         self.forecast = forecast
         self.step_length_m = dict(step_length_m)
         self.commitment_m = commitment_m
@@ -174,11 +179,14 @@ class LocomotionPolicy:
         (v_n for the gait in use, v_b for the others) per step; step n reads
         the terrain where it lands, n + 1 step lengths ahead. The errors
         x1..x4 cannot be predicted, so every step keeps the current ones. A
-        gait not in use has no errors of its own now: it takes those it last
-        had when in use (the current ones until it has been used). The errors
-        of one gait, measured against its own references, say little about
-        another: 0.08 m of crawl ZMP error read against the biped's x1_max
-        kept the biped's risk near 0.7 and the robot crawling on flat ground.
+        gait not in use has no errors of its own now: it takes its
+        :attr:`typical_errors`, or without them those it last had when in use
+        (the current ones until it has been used). The errors of one gait,
+        measured against its own references, say little about another: 0.08 m
+        of crawl ZMP error read against the biped's x1_max kept the biped's
+        risk near 0.7 and the robot crawling on flat ground; a biped stumbling
+        against a riser made a learned quadruped's risk 0.26 a step, against
+        0.03 on its typical errors.
         With no scan yet, or where the scan does not reach, x5 and x6 are NaN:
         the forecast reads that as the worst case.
 
@@ -200,7 +208,10 @@ class LocomotionPolicy:
         rows = np.full((len(gaits), len(steps), 6), np.nan)
         self._last_errors[point.gait] = np.asarray(point.errors, dtype=float)
         for g, gait in enumerate(gaits):
-            rows[g, :, :4] = self._last_errors.get(gait, point.errors)
+            if gait == point.gait or self.typical_errors is None:
+                rows[g, :, :4] = self._last_errors.get(gait, point.errors)
+            else:
+                rows[g, :, :4] = self.typical_errors[gait]
             positions = point.cog_x_m + (steps + 1) * self._step_length_m(gait)
             if point.scan is not None:
                 rows[g, :, 4], rows[g, :, 5] = terrain_ahead(point.scan, positions)
@@ -277,3 +288,16 @@ class LocomotionPolicy:
             **{f"basis_speed_{g}_mps": v for g, v in self.layer.basis_speed_mps.items()},
         }
         return Decision(selection.gait, self.layer.speed_mps, details)
+
+
+def _checked_errors(errors: Mapping[str, Sequence[float]], gaits: tuple[str, ...]) -> dict[str, np.ndarray]:
+    """``errors`` as one array of four finite x1..x4 per gait, or a ValueError naming what is wrong."""
+    missing = set(gaits) - set(errors)
+    if missing:
+        raise ValueError(f"typical_errors: no x1..x4 for gait(s) {sorted(missing)}")
+    table = {gait: np.asarray(errors[gait], dtype=float) for gait in gaits}
+    bad = [gait for gait, row in table.items() if row.shape != (4,) or not np.isfinite(row).all()]
+    if bad:
+        raise ValueError(f"typical_errors: four finite readings x1..x4 per gait, not {[errors[g] for g in bad]} "
+                         f"for {bad}")
+    return table
