@@ -345,8 +345,9 @@ def _add_demo_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--model", default=None,
                         help="saved model, its path without suffix (default: the bundled learned model)")
     parser.add_argument("--measurements", default=None,
-                        help="CSV of readings: time_s, then x1..x6, an empty field a sensor dropout "
-                             "(default: the bundled demo sequence)")
+                        help="CSV of readings: time_s, then x1..x6, an empty field a sensor dropout, and "
+                             "optionally gait, the gait walked (default: the bundled demo sequence, a simulated "
+                             "walk)")
     parser.add_argument("--out", default="out", help="folder for risk.png and summary.txt")
 
 

@@ -1,9 +1,12 @@
 """The demo: Falling Risk over a measurement sequence, as a plot and a text summary.
 
 Loads a saved model and a CSV of measurements (``time_s`` and one column per
-measured node, ``x1`` .. ``x6``), evaluates S(a) for every gait, treats NaN
-readings as sensor dropouts (worst case, see
-:meth:`FallingRiskModel.risk_batch`), and writes a plot and a text summary.
+measured node, ``x1`` .. ``x6``, and optionally ``gait``, the gait walked),
+evaluates S(a) for every gait, treats NaN readings as sensor dropouts (worst
+case, see :meth:`FallingRiskModel.risk_batch`), and writes a plot and a text
+summary. Where the CSV names the gait walked and the model has typical
+readings, a gait not walked is read as the locomotion layer reads it: on its
+typical errors x1..x4 and the row's terrain ahead x5, x6.
 
 Run ``falling-risk demo --help``.
 """
@@ -17,7 +20,8 @@ import pandas as pd
 
 from falling_risk.bundled import DEFAULT_MODEL, DEMO_MEASUREMENTS
 from falling_risk.errors import InvalidMeasurementError
-from falling_risk.model import FallingRiskModel
+from falling_risk.limits import ERROR_READINGS
+from falling_risk.model import STEP, FallingRiskModel
 from falling_risk.persistence import load_model
 
 
@@ -68,8 +72,65 @@ def load_measurements(path, columns) -> tuple[np.ndarray, np.ndarray]:
     return time_s, table[columns[1:]].to_numpy(dtype=float)
 
 
-def summarise(model: FallingRiskModel, time_s: np.ndarray, x: np.ndarray, s: np.ndarray) -> str:
-    """A short text report of S(a) over the sequence."""
+def load_gaits(path, gaits) -> np.ndarray | None:
+    """The gait walked in each row of a CSV of readings, or None if it has no ``gait`` column.
+
+    Parameters
+    ----------
+    path : path
+        A CSV of readings that :func:`load_measurements` accepts.
+    gaits : sequence of str
+        The model's gaits.
+
+    Returns
+    -------
+    ndarray of str, shape (n_rows,), or None
+
+    Raises
+    ------
+    InvalidMeasurementError
+        For a row whose gait is not one of ``gaits``.
+    """
+    table = pd.read_csv(path)
+    if "gait" not in table.columns:
+        return None
+    walked = table["gait"].to_numpy(dtype=object)
+    unknown = np.flatnonzero(~np.isin(walked, list(gaits)))
+    if len(unknown):
+        raise InvalidMeasurementError(f"{path}: column 'gait' row {unknown[0]}: {walked[unknown[0]]!r} is not one of "
+                                      f"the model's gaits {list(gaits)}")
+    return walked
+
+
+def risk_as_walked(model: FallingRiskModel, x: np.ndarray, walked: np.ndarray | None) -> np.ndarray:
+    """S(a) per row, each gait on the readings it would have: its own if walked, else its typical errors.
+
+    Parameters
+    ----------
+    model : FallingRiskModel
+    x : ndarray of shape (n_rows, n_measured)
+        The readings, NaN where missing (read as the worst case).
+    walked : ndarray of str or None
+        The gait walked in each row (:func:`load_gaits`). None, or a model without typical readings: every gait
+        is read on the row as it is.
+
+    Returns
+    -------
+    ndarray of shape (n_rows, n_gaits)
+    """
+    typical = model.typical_readings
+    if walked is None or typical is None:
+        return model.risk_batch(x, on_missing="worst_case")
+    rows = np.repeat(x[:, None, :], len(model.gaits), axis=1)
+    for g, gait in enumerate(model.gaits):
+        rows[walked != gait, g, :ERROR_READINGS] = typical[gait][:ERROR_READINGS]
+    gait = np.arange(len(model.gaits))
+    return model.risk_batch(rows, on_missing="worst_case")[:, gait, gait]
+
+
+def summarise(model: FallingRiskModel, time_s: np.ndarray, x: np.ndarray, s: np.ndarray,
+              walked: np.ndarray | None = None) -> str:
+    """A short text report of S(a) over the sequence (``walked``: the gait of each row, if known)."""
     dt = np.median(np.diff(time_s)) if len(time_s) > 1 else 0.0
     lines = [
         f"Falling Risk over {len(time_s)} samples, {time_s[0]:.2f}-{time_s[-1]:.2f} s "
@@ -83,6 +144,11 @@ def summarise(model: FallingRiskModel, time_s: np.ndarray, x: np.ndarray, s: np.
         )
     safest = np.bincount(np.argmin(s, axis=1), minlength=len(model.gaits)) / len(s)
     lines.append("lowest-risk gait: " + ", ".join(f"{g} {100 * f:.0f} %" for g, f in zip(model.gaits, safest)))
+    if walked is not None:
+        shares = ", ".join(f"{g} {100 * np.mean(walked == g):.0f} %" for g in model.gaits)
+        read = ("on its typical errors x1..x4" if model.typical_readings is not None
+                else "on the readings of the gait walked (the model has no typical readings)")
+        lines.append(f"gait walked: {shares}; a gait not walked is read {read}")
     dropped = ~np.isfinite(x)
     if dropped.any():
         nodes = [model.structure.measured[j] for j in np.flatnonzero(dropped.any(axis=0))]
@@ -124,7 +190,11 @@ def plot(model: FallingRiskModel, time_s: np.ndarray, x: np.ndarray, s: np.ndarr
         ax.legend(fontsize=7, loc="upper left")
         ax.grid(alpha=0.3)
     axes[1].set_ylim(0, 1)
-    axes[2].set_ylim(0, 1)
+    if model.fall_horizon == STEP:  # the risk of one step: small, and its rise is a factor, not a distance
+        axes[2].set_yscale("log")
+        axes[2].set_ylim(1e-3, 1)
+    else:
+        axes[2].set_ylim(0, 1)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
@@ -134,10 +204,11 @@ def run(model_path=DEFAULT_MODEL, measurements_path=DEMO_MEASUREMENTS, out_dir="
     """Evaluate, write ``risk.png`` and ``summary.txt`` into ``out_dir``, return the summary."""
     model = load_model(model_path)
     time_s, x = load_measurements(measurements_path, model.limits.columns)
-    s = model.risk_batch(x, on_missing="worst_case")
+    walked = load_gaits(measurements_path, model.gaits)
+    s = risk_as_walked(model, x, walked)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     plot(model, time_s, x, s, out / "risk.png")
-    summary = summarise(model, time_s, x, s)
+    summary = summarise(model, time_s, x, s, walked)
     (out / "summary.txt").write_text(summary + "\n")
     return summary

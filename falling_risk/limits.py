@@ -58,6 +58,10 @@ PAPER_MEASUREMENTS: tuple[Measurement, ...] = (
     Measurement("X6", "step height ahead, from the laser scan", "m"),
 )
 
+#: How many of :data:`PAPER_MEASUREMENTS`, the first, a gait reads of its own motion (x1..x4, its errors); the
+#: others (x5, x6) read the ground ahead, whichever gait walks on it.
+ERROR_READINGS = 4
+
 
 def _tipping_rate_rad_s(edge_angle_rad: float, cog_height_m: float) -> float:
     """Torso rate whose kinetic energy lifts the COG over the support edge."""

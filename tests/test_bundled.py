@@ -7,7 +7,7 @@ import pytest
 
 from falling_risk import GaitLimits, InvalidMeasurementError, default_model, load_model, paper_model
 from falling_risk.bundled import DEFAULT_MODEL, DEMO_MEASUREMENTS, HANDSET_MODEL
-from falling_risk.demo import load_measurements, run
+from falling_risk.demo import load_gaits, load_measurements, risk_as_walked, run
 from learning.campaign.conditions import CampaignConfig, load_campaign_config
 
 from script_modules import load_script
@@ -38,6 +38,7 @@ def test_bundled_handset_model_is_the_paper_model():
                                       built.network.get_cpds(node).get_values())
 
 
+@pytest.mark.slow  # a DART episode of 30 s
 def test_bundled_sequence_is_what_its_script_writes(tmp_path):
     script = load_script("data/measurements/make_demo_walk.py")
     script.main(tmp_path / "walk.csv")
@@ -49,16 +50,44 @@ def test_demo_writes_a_plot_and_a_summary(tmp_path):
     assert (tmp_path / "risk.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert (tmp_path / "summary.txt").read_text().strip() == summary
     assert "biped" in summary and "quadruped" in summary
-    assert "sensor dropouts: 10 samples (X6)" in summary
+    assert "gait walked: biped 100 %, quadruped 0 %" in summary
+    assert "dropout" not in summary  # the simulated laser saw every step's landing
 
 
-def test_steps_ahead_in_the_demo_sequence_raise_the_handset_biped_risk():
+def test_a_dropout_in_a_sequence_is_read_as_the_worst_case_and_reported(tmp_path):
+    lines = DEMO_MEASUREMENTS.read_text().splitlines(keepends=True)
+    fields = lines[3].split(",")
+    fields[COLUMNS.index("x6") + 1] = ""  # the laser lost the step ahead in the third step
+    (tmp_path / "lost.csv").write_text("".join([*lines[:3], ",".join(fields), *lines[4:]]))
+    summary = run(HANDSET_MODEL, tmp_path / "lost.csv", tmp_path)
+    assert "sensor dropouts: 1 samples (X6), evaluated as worst case" in summary
+
+
+def test_the_riser_ahead_in_the_demo_sequence_raises_the_handset_biped_risk():
     model = load_model(HANDSET_MODEL)
-    time_s, x = load_measurements(DEMO_MEASUREMENTS, COLUMNS)
-    s = model.risk_batch(x, on_missing="worst_case")
-    flat, steps = (time_s < 5), (time_s >= 13) & (time_s < 16)
-    assert s[steps, 0].min() > 0.5 > s[flat, 0].max()
+    _, x = load_measurements(DEMO_MEASUREMENTS, COLUMNS)
+    s = model.risk_batch(x)
+    before_cushions = np.arange(len(x)) < 4  # the course's first 0.3 m: four steps of 0.08 m
+    riser_ahead = x[:, COLUMNS.index("x6")] > 0.03
+    assert riser_ahead.sum() >= 5
+    assert s[riser_ahead, 0].min() > 0.5 > s[before_cushions, 0].max()
     assert s[:, 1].max() < 0.5
+
+
+def test_a_gait_not_walked_is_read_on_its_typical_errors_and_the_terrain_ahead(tmp_path):
+    model = paper_model()
+    model.typical_readings = {"biped": [0.02, 0.005, 0.005, 0.08, 0.0, 0.0],
+                              "quadruped": [0.017, 0.006, 0.006, 0.04, 0.0, 0.0]}
+    _, x = load_measurements(DEMO_MEASUREMENTS, COLUMNS)
+    walked = load_gaits(DEMO_MEASUREMENTS, model.gaits)
+    s = risk_as_walked(model, x, walked)
+    np.testing.assert_array_equal(s[:, 0], model.risk_batch(x)[:, 0])  # the biped walked: its own readings
+    typical = np.column_stack([np.tile(model.typical_readings["quadruped"][:4], (len(x), 1)), x[:, 4:]])
+    np.testing.assert_array_equal(s[:, 1], model.risk_batch(typical)[:, 1])
+    np.testing.assert_array_equal(risk_as_walked(paper_model(), x, walked), paper_model().risk_batch(x))
+    (tmp_path / "crawl.csv").write_text(DEMO_MEASUREMENTS.read_text().replace("biped", "crawl", 1))
+    with pytest.raises(InvalidMeasurementError, match="column 'gait' row 0: 'crawl' is not one of the model's gaits"):
+        load_gaits(tmp_path / "crawl.csv", model.gaits)
 
 
 def test_half_written_sequence_is_rejected(tmp_path):
