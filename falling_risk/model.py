@@ -56,12 +56,17 @@ class FallingRiskModel:
         Per gait, one reading per measured node: what that gait usually reads (for a learned model, the median
         of its training rows). The locomotion layer forecasts a gait not in use on its typical errors, as it
         has no errors of its own to read. None (the default, the hand-set model): not known.
+    stability_demand : float, optional
+        D, in (0, 1]: the risk the locomotion layer should compare this model's S with (eq. 11). A model learned
+        for the risk of one step carries the D its training chose (:func:`learning.demand.stability_demand`).
+        None (the default): Table I's D = 1/2, the hand-set model's.
 
     Raises
     ------
     InvalidModelError
         If ``fall_horizon`` is none of its values, ``typical_readings`` is not one finite reading per gait and
-        measured node, the limits and the structure disagree on the measured nodes, or
+        measured node, ``stability_demand`` is not None or a number in (0, 1], the limits and the structure
+        disagree on the measured nodes, or
         the network does not pass :func:`falling_risk.network.check_network`.
 
     Examples
@@ -83,9 +88,12 @@ class FallingRiskModel:
         factor_meanings: Mapping[str, str] | None = None,
         fall_horizon: str | float | None = None,
         typical_readings: Mapping[str, Sequence[float]] | None = None,
+        stability_demand: float | None = None,
     ):
         if not is_fall_horizon(fall_horizon):
             raise InvalidModelError(f"fall_horizon: 'step', a positive number of seconds or None, got {fall_horizon!r}")
+        if not is_stability_demand(stability_demand):
+            raise InvalidModelError(f"stability_demand: a number in (0, 1] or None, got {stability_demand!r}")
         if limits.nodes != structure.measured:
             raise InvalidModelError(
                 f"gait limits cover nodes {list(limits.nodes)}, "
@@ -99,6 +107,7 @@ class FallingRiskModel:
         self.factor_meanings = dict(factor_meanings or {})
         self.fall_horizon = fall_horizon
         self.typical_readings = typical_readings
+        self.stability_demand = stability_demand
         self._evaluator = CompiledEvaluator(network, structure, limits)
 
     @classmethod
@@ -118,13 +127,23 @@ class FallingRiskModel:
         p_true : mapping of str to array_like
             Pr(node = 1 | parents) of every factor and the fall node.
         **metadata
-            ``cpt_source`` and optionally ``factor_meanings``, ``fall_horizon`` and ``typical_readings``.
+            ``cpt_source`` and optionally ``factor_meanings`` and the keys of :attr:`meaning`.
 
         Returns
         -------
         FallingRiskModel
         """
         return cls(build_network(structure, limits.gaits, p_true), structure, limits, **metadata)
+
+    @property
+    def meaning(self) -> dict:
+        """How to read S: ``fall_horizon``, ``typical_readings`` and ``stability_demand``, as keyword arguments.
+
+        A model of new CPTs learned from this one (online) means the same: pass these to
+        :meth:`from_tables`.
+        """
+        return {"fall_horizon": self.fall_horizon, "typical_readings": self.typical_readings,
+                "stability_demand": self.stability_demand}
 
     @property
     def typical_readings(self) -> dict[str, tuple[float, ...]] | None:
@@ -288,6 +307,13 @@ class FallingRiskModel:
         if complete.any():
             out[complete] = of_readings(rows[complete])
         return out
+
+
+def is_stability_demand(value) -> bool:
+    """True for a ``stability_demand`` of :class:`FallingRiskModel`: None or a number in (0, 1]."""
+    if value is None:
+        return True
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and 0.0 < value <= 1.0
 
 
 def is_fall_horizon(value) -> bool:

@@ -37,7 +37,7 @@ from pgmpy.readwrite import BIFReader, BIFWriter, XMLBIFReader, XMLBIFWriter
 
 from falling_risk.errors import InvalidModelError
 from falling_risk.limits import GaitLimits, Measurement, check_x_max
-from falling_risk.model import FallingRiskModel, is_fall_horizon
+from falling_risk.model import FallingRiskModel, is_fall_horizon, is_stability_demand
 from falling_risk.network import renormalise_rounded
 from falling_risk.structure import NetworkStructure
 
@@ -49,7 +49,7 @@ NETWORK_SUFFIXES = {"xmlbif": (".bifxml", ".xmlbif"), "bif": (".bif",)}
 NETWORK_FORMATS = tuple(NETWORK_SUFFIXES)
 _METADATA_KEYS = (
     "format", "format_version", "network_file", "network_format", "network_sha256",
-    "roles", "gaits", "measurements", "factor_meanings", "cpt_source", "fall_horizon",
+    "roles", "gaits", "measurements", "factor_meanings", "cpt_source", "fall_horizon", "stability_demand",
 )
 
 
@@ -113,6 +113,7 @@ def save_model(model: FallingRiskModel, path, format: str = "xmlbif") -> Path:
         "factor_meanings": model.factor_meanings,
         "cpt_source": model.cpt_source,
         "fall_horizon": model.fall_horizon,
+        "stability_demand": model.stability_demand,
     }
     stem.parent.mkdir(parents=True, exist_ok=True)
     _atomic_write(network_path, text)
@@ -227,6 +228,10 @@ def _read(path, check_hash: bool) -> _Saved:
     if not is_fall_horizon(fall_horizon):
         raise InvalidModelError(f"{meta_path}: 'fall_horizon' must be \"step\", a positive number of seconds "
                                 f"or null, got {_shown(fall_horizon)}")
+    stability_demand = meta.data.get("stability_demand")  # optional: files written before 2026-12-24 have none
+    if not is_stability_demand(stability_demand):
+        raise InvalidModelError(f"{meta_path}: 'stability_demand' must be a number in (0, 1] or null, "
+                                f"got {_shown(stability_demand)}")
 
     network_path = meta_path.parent / network_name
     text = _read_text(network_path)
@@ -244,7 +249,7 @@ def _read(path, check_hash: bool) -> _Saved:
         )
         model = FallingRiskModel(
             network, structure, limits, cpt_source=cpt_source, factor_meanings=factor_meanings,
-            fall_horizon=fall_horizon, typical_readings=typical_readings,
+            fall_horizon=fall_horizon, typical_readings=typical_readings, stability_demand=stability_demand,
         )
     return _Saved(model, metadata, meta_path, text)
 

@@ -362,6 +362,55 @@ def prior_counts(structure: NetworkStructure, states: Mapping[str, tuple[str, ..
     return tables
 
 
+def marginal_pseudo_counts(structure: NetworkStructure, states: Mapping[str, tuple[str, ...]], rows: pd.DataFrame,
+                           equivalent_sample_size: float = 5.0) -> dict[str, np.ndarray]:
+    """Pseudo-counts of weight ``equivalent_sample_size`` per node whose mean is the node's marginal in ``rows``.
+
+    BDeu spreads its weight evenly over a node's states, so a parent
+    configuration the rows show seldom or never gets a probability near 1/2.
+    For a rare state that is the prior speaking, not the data: a gait that
+    never fell in the campaign got a risk of a few percent a step from
+    BDeu's pseudo-counts alone. Here every column of a labelled node (a factor
+    or the fall node with a column in ``rows``) gets ``equivalent_sample_size
+    / q`` times the node's state frequencies in ``rows`` (BDe with an empty
+    prior network), so such a configuration takes the base rate. Every other
+    node keeps BDeu's. Pass the result as ``pseudo_counts`` with
+    ``prior="dirichlet"``.
+
+    Parameters
+    ----------
+    structure : NetworkStructure
+    states : mapping of str to tuple of str
+        Every node's states (:func:`falling_risk.network.node_states`).
+    rows : pandas.DataFrame
+        The training table.
+    equivalent_sample_size : float
+        The prior's weight per node, in rows.
+
+    Returns
+    -------
+    dict of str to ndarray
+        Per node, shaped ``(*parent_cardinalities, n_states)``.
+
+    Examples
+    --------
+    >>> from falling_risk import paper_model
+    >>> from falling_risk.network import node_states
+    >>> model = paper_model()
+    >>> rows = pd.DataFrame({"Z": [0] * 49 + [1]})  # a fall in 2 % of the rows
+    >>> alpha = marginal_pseudo_counts(model.structure, node_states(model.structure, model.gaits), rows)
+    >>> (alpha["Z"][0, 0, 0, 0] * 16).round(3).tolist()  # one column of 16, times 16: the marginal, ESS 5
+    [4.9, 0.1]
+    """
+    tables = prior_counts(structure, states, "bdeu", equivalent_sample_size)
+    labelled = {node: states[node] for node in (*structure.factors, structure.fall) if node in rows.columns}
+    for node, codes in encode_rows(rows, labelled).items():
+        frequency = np.bincount(codes, minlength=len(states[node])) / max(len(codes), 1)
+        shape = tables[node].shape
+        tables[node] = np.broadcast_to(frequency * equivalent_sample_size / np.prod(shape[:-1]), shape).copy()
+    return tables
+
+
 def _bincount(codes, variables, shape, weights) -> np.ndarray:
     """Counts over the joint states of ``variables``, the last varying fastest.
 

@@ -36,6 +36,7 @@ from sklearn.preprocessing import StandardScaler
 from falling_risk import paper_model, save_model
 from falling_risk.cli import markdown_table
 from falling_risk.model import FallingRiskModel
+from falling_risk.network import node_states
 from falling_risk.progress import progress as progress_bar
 from falling_risk.structure import NetworkStructure
 from learning.base import InvalidTrainingDataError, typical_readings
@@ -43,10 +44,13 @@ from learning.baselines import FixedModel, ReadingsClassifier, ThresholdRule
 from learning.campaign import load_logs, load_manifest, run_campaign
 from learning.campaign.conditions import CampaignConfig, load_campaign_config
 from learning.campaign.labels import STEP, split_by_episode, training_table
-from learning.cpt import CPTEstimator
+from learning.cpt import CPTEstimator, marginal_pseudo_counts
+from learning.demand import stability_demand
 from learning.em import SoftEvidenceEM
 from learning.evaluation import compare, plot_calibration
 from learning.structure import StructureSearch
+from robot.gait.switcher import WALKERS, check_gait
+from robot.gait.transition import TRANSITION_GROUND_M
 
 #: Horizons of the label Z: the time step k, or H [s]. The model written is fitted for the first: the risk of
 #: one step is what the locomotion layer's reward sums (docs/learning.md, "Labels and splits"); a fall within 1 s
@@ -118,6 +122,9 @@ def fit_networks(train: pd.DataFrame, structures: dict, hand_set: FallingRiskMod
                  max_iterations: int = 50) -> dict[str, SoftEvidenceEM]:
     """Every structure's CPTs fitted by EM on ``train`` (factors labelled), from :func:`start_model`.
 
+    The M-step's prior is :func:`~learning.cpt.marginal_pseudo_counts` of ``train`` (ESS 5): a parent
+    configuration the training rows show seldom takes the base rate of a fall, not 1/2.
+
     Parameters
     ----------
     train : pandas.DataFrame
@@ -134,8 +141,13 @@ def fit_networks(train: pd.DataFrame, structures: dict, hand_set: FallingRiskMod
     dict of str to SoftEvidenceEM
         Name -> the fitted estimator, in the order of ``structures``.
     """
-    return {name: SoftEvidenceEM(start_model(structure, train, hand_set), max_iterations=max_iterations).fit(train)
-            for name, structure in structures.items()}
+    fitted = {}
+    for name, structure in structures.items():
+        prior = marginal_pseudo_counts(structure, node_states(structure, hand_set.gaits), train)
+        em = SoftEvidenceEM(start_model(structure, train, hand_set), prior="dirichlet", pseudo_counts=prior,
+                            max_iterations=max_iterations)
+        fitted[name] = em.fit(train)
+    return fitted
 
 
 def fit_baselines(train: pd.DataFrame, hand_set: FallingRiskModel) -> dict:
@@ -286,7 +298,19 @@ def _horizon(episodes, pushes: dict, split: dict, horizon, hand_set: FallingRisk
     done("scores")
     model = networks[best].model_
     model.typical_readings = typical_readings(train_rows, model.gaits, model.structure.measured)
+    if horizon == STEP:
+        entry["stability demand"] = _stability_demand(model, validation)
+        model.stability_demand = entry["stability demand"] if isinstance(entry["stability demand"], float) else None
     return entry, model
+
+
+def _stability_demand(model: FallingRiskModel, validation: pd.DataFrame) -> float | str:
+    """D of a model of one step's risk on the validation episodes, or why there is none."""
+    lengths = {gait: WALKERS[check_gait(gait)].step_length_m for gait in model.gaits}
+    try:
+        return round(stability_demand(model, validation, lengths, TRANSITION_GROUND_M), 4)
+    except InvalidTrainingDataError as error:
+        return f"none, Table I's 1/2 stays ({error})"
 
 
 def _markdown(report: dict) -> str:
@@ -298,6 +322,9 @@ def _markdown(report: dict) -> str:
                   f"Validation log-likelihood per row: {entry['validation log-likelihood']}; "
                   f"chosen: {entry['chosen']}.",
                   f"Structures: {entry['structure']}.", ""]
+        if "stability demand" in entry:
+            lines += [f"Stability demand D (learning.demand, on the validation episodes): {entry['stability demand']}.",
+                      ""]
         if isinstance(entry["scores"], str):
             lines += [entry["scores"], ""]
         else:

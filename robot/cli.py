@@ -72,11 +72,12 @@ EPISODE = Command(
 
 def _add_parameters_argument(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--params", default=None,
-                        help="TOML file of locomotion parameters, keys of LocomotionParameters (default: Table I)")
+                        help="TOML file of locomotion parameters, keys of LocomotionParameters (default: Table I, "
+                             "with the model's stability demand where a course run's model has one)")
 
 
-def _parameters(args: argparse.Namespace) -> LocomotionParameters:
-    return LocomotionParameters.from_toml(args.params) if args.params else LocomotionParameters()
+def _parameters(args: argparse.Namespace) -> LocomotionParameters | None:
+    return LocomotionParameters.from_toml(args.params) if args.params else None
 
 
 def _add_course_arguments(parser: argparse.ArgumentParser) -> None:
@@ -201,7 +202,7 @@ def _add_fig5_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _run_fig5(args: argparse.Namespace) -> None:
-    regions = speed_regions(args.gait, _parameters(args))
+    regions = speed_regions(args.gait, _parameters(args) or LocomotionParameters())
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     plot_speed_regions(regions, args.gait, args.out)
     for number, name in ((1, "stable"), (2, "uncertain"), (3, "unstable")):

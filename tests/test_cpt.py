@@ -8,7 +8,7 @@ from pgmpy.models import DiscreteBayesianNetwork
 from pgmpy.parameter_estimator import DiscreteBayesianEstimator, DiscreteMLE
 
 from falling_risk import FallingRiskModel, GaitLimits, NetworkStructure, paper_model
-from falling_risk.network import conditional_true
+from falling_risk.network import conditional_true, node_states
 from learning import cpt
 from learning.base import InvalidTrainingDataError, most_probable_states
 from learning.cpt import CPTEstimator
@@ -132,6 +132,22 @@ def test_a_parent_configuration_never_seen_gets_a_uniform_column(rows):
     fitted = CPTEstimator(structure, LIMITS, prior="bdeu", equivalent_sample_size=0).fit(rows)
     np.testing.assert_array_equal(fitted.cpt("Z")[unseen_z], [0.5, 0.5])
     assert np.isfinite(fitted.cpt("Z")).all()
+
+
+def test_a_marginal_prior_gives_a_configuration_never_seen_the_base_rate(rows):
+    structure = NetworkStructure.paper()
+    unseen_z = (*UNSEEN_Z[:3], GAITS.index(UNSEEN_Z[3]))
+    states = node_states(structure, GAITS)
+    prior = cpt.marginal_pseudo_counts(structure, states, rows, equivalent_sample_size=8.0)
+    fitted = CPTEstimator(structure, LIMITS, prior="dirichlet", pseudo_counts=prior).fit(rows)
+    for node in ("Z", "Y1"):
+        assert prior[node].sum() == pytest.approx(8.0)  # the weight of the prior, per node
+        column = fitted.cpt(node)[unseen_z if node == "Z" else UNSEEN_Y1]
+        np.testing.assert_allclose(column[1], rows[node].mean(), rtol=1e-12)  # never seen: the base rate
+    seen = fitted.counts_["Z"].sum(axis=-1) > 0
+    expected = (fitted.counts_["Z"] + prior["Z"]) / (fitted.counts_["Z"] + prior["Z"]).sum(axis=-1, keepdims=True)
+    np.testing.assert_allclose(fitted.cpt("Z")[seen], expected[seen], rtol=1e-12)
+    np.testing.assert_array_equal(prior["X1"], cpt.prior_counts(structure, states, "bdeu", 8.0)["X1"])
 
 
 def test_batches_add_up_to_one_fit_exactly(rows):

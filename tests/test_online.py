@@ -161,15 +161,15 @@ def test_stepwise_em_moves_towards_the_world_it_observes():
     assert len(learner.log_likelihood) == 10 and learner.log_likelihood[-1] > learner.log_likelihood[0]
 
 
-def test_the_learned_models_keep_what_the_start_model_says_s_is_and_its_typical_readings():
+def test_the_learned_models_mean_what_the_start_model_means():
     start = paper_model()
-    start.fall_horizon = "step"
+    start.fall_horizon, start.stability_demand = "step", 0.1
     start.typical_readings = {"biped": [0.02, 0.004, 0.004, 0.06, 0.0, 0.007], "quadruped": [0.017] * 6}
     learner = OnlineEM(start)
     learner.step(observed_rows(MODEL, 50, seed=4))
     resumed = OnlineEM.resume(learner.counts, start, learner.log_likelihood)
     for model in (learner.model, resumed.model):
-        assert model.fall_horizon == "step" and model.typical_readings == start.typical_readings
+        assert model.meaning == start.meaning and model.stability_demand == 0.1
     assert resumed.model.risk([0.01] * 6) == pytest.approx(learner.model.risk([0.01] * 6), abs=1e-15)
 
 

@@ -284,6 +284,21 @@ def test_a_stored_non_uniform_prior_is_refused_on_load(tmp_path, node):
         load_model(tmp_path / "m")
 
 
+def test_the_stability_demand_reads_back_and_older_files_have_none(tmp_path):
+    model = paper_model()
+    model.stability_demand = 0.12
+    save_model(model, tmp_path / "m")
+    assert load_model(tmp_path / "m").stability_demand == 0.12
+    edit_metadata(tmp_path / "m.json", lambda data: data.pop("stability_demand"))  # as written before 2026-12-24
+    assert load_model(tmp_path / "m").stability_demand is None
+    for bad in (0.0, 1.5, "0.1", True):
+        edit_metadata(tmp_path / "m.json", _set("stability_demand", bad))
+        with pytest.raises(InvalidModelError, match="'stability_demand' must be a number in \\(0, 1\\] or null"):
+            load_model(tmp_path / "m")
+    with pytest.raises(InvalidModelError, match="stability_demand"):
+        type(model)(model.network, model.structure, model.limits, cpt_source="x", stability_demand=0.0)
+
+
 @pytest.mark.parametrize("fall_horizon", ["step", 1.0, None])
 def test_what_s_is_the_probability_of_reads_back_and_older_files_have_none(tmp_path, fall_horizon):
     model = paper_model()

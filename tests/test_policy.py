@@ -4,10 +4,11 @@ import numpy as np
 import pytest
 
 from falling_risk import paper_model
-from robot.episode.closed_loop import locomotion_policy
+from robot.episode.closed_loop import course_parameters, locomotion_policy
 from robot.episode.policy import DecisionPoint, LocomotionPolicy, SpeedSchedule
 from robot.gait.transition import TRANSITION_GROUND_M
 from robot.locomotion.forecast import FallingRiskForecast, committed_risk
+from robot.locomotion.parameters import LocomotionParameters
 from robot.sim.laser import LaserRangeFinder, sensor_pose
 from robot.sim.terrain import Flat, Steps, Terrain, build_skeleton
 
@@ -102,18 +103,22 @@ def test_a_gait_not_in_use_keeps_the_errors_it_last_had_in_use(step_scan):
     np.testing.assert_array_equal(rows[1, :, :4], np.broadcast_to(crawling, (17, 4)))
 
 
-def test_with_typical_errors_a_gait_not_in_use_is_forecast_on_them(step_scan):
+def test_with_typical_errors_a_gait_not_in_use_is_forecast_on_them_as_far_from_typical(step_scan):
     typical = {"biped": [0.018, 0.004, 0.004, 0.06], "quadruped": [0.017, 0.006, 0.004, 0.036]}
     layer_policy = LocomotionPolicy(FallingRiskForecast(paper_model()), STEP_LENGTHS_M, typical_errors=typical)
     stumbling = np.array([0.05, 0.02, 0.07, 0.27])  # a biped against a riser
     rows = layer_policy.horizon_measurements(point(step_scan, errors=stumbling))
     np.testing.assert_array_equal(rows[0, :, :4], np.broadcast_to(stumbling, (17, 4)))
-    np.testing.assert_array_equal(rows[1, :, :4], np.broadcast_to(typical["quadruped"], (17, 4)))
+    scaled = np.array(typical["quadruped"]) * stumbling / np.array(typical["biped"])  # as far from typical
+    np.testing.assert_allclose(rows[1, :, :4], np.broadcast_to(scaled, (17, 4)), rtol=1e-15)
+    walking = layer_policy.horizon_measurements(point(step_scan, errors=np.array(typical["biped"])))
+    np.testing.assert_allclose(walking[1, :, :4], np.broadcast_to(typical["quadruped"], (17, 4)), rtol=1e-15)
     np.testing.assert_array_equal(rows[1, :, 4:], layer_policy.horizon_measurements(point(step_scan))[1, :, 4:])
     with pytest.raises(ValueError, match=r"typical_errors: no x1..x4 for gait\(s\) \['quadruped'\]"):
         LocomotionPolicy(_StepRisk(), STEP_LENGTHS_M, typical_errors={"biped": typical["biped"]})
-    with pytest.raises(ValueError, match="typical_errors: four finite readings"):
-        LocomotionPolicy(_StepRisk(), STEP_LENGTHS_M, typical_errors={**typical, "quadruped": [0.0, np.nan, 0, 0]})
+    for bad in ([0.01, np.nan, 0.01, 0.01], [0.01, 0.0, 0.01, 0.01], [0.01] * 3):
+        with pytest.raises(ValueError, match="typical_errors: four positive finite readings"):
+            LocomotionPolicy(_StepRisk(), STEP_LENGTHS_M, typical_errors={**typical, "quadruped": bad})
 
 
 def test_the_closed_loop_forecasts_a_gait_not_in_use_on_the_models_typical_errors():
@@ -123,6 +128,16 @@ def test_the_closed_loop_forecasts_a_gait_not_in_use_on_the_models_typical_error
     typical = locomotion_policy(model).typical_errors
     np.testing.assert_array_equal(typical["quadruped"], [0.05, 0.06, 0.07, 0.08])
     np.testing.assert_array_equal(typical["biped"], [0.01, 0.02, 0.03, 0.04])
+
+
+def test_the_closed_loop_compares_a_models_risk_with_its_own_stability_demand():
+    model = paper_model()
+    assert locomotion_policy(model).params.stability_demand == 0.5  # the hand-set model: Table I's
+    model.stability_demand = 0.12
+    assert locomotion_policy(model).params.stability_demand == 0.12
+    assert course_parameters(model).penalty_steepness == pytest.approx(np.log(1e6 - 1) / 0.12)
+    given = LocomotionParameters(stability_demand=0.3)
+    assert locomotion_policy(model, params=given).params is given  # parameters given are used as they are
 
 
 def test_committed_risk_is_the_risk_of_the_steps_a_change_of_gait_would_cross():

@@ -44,6 +44,10 @@ def test_it_writes_the_model_its_report_and_the_config_it_came_from(trained):
     assert all(0.0 < s < 1.0 for s in risk.values())
     assert model.fall_horizon == "step"
     assert model.typical_readings is None  # a campaign of the biped alone: what the quadruped reads is not known
+    demand = report["horizons"]["step"]["stability demand"]  # a number, or why the validation episodes give none
+    assert model.stability_demand == (demand if isinstance(demand, float) else None)
+    assert "Stability demand D" in (out / "report.md").read_text()
+    assert "stability demand" not in report["horizons"]["1 s"]  # a model of 1 s is not read as committed
     assert CampaignConfig.from_toml(out / "campaign.toml").values == load_campaign_config("tiny_training").values
     text = (out / "report.md").read_text()
     for model_name in ("learned network", "hand-set", "logistic", "boosting", "threshold"):

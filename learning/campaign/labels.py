@@ -155,7 +155,8 @@ def step_labels(log: pd.DataFrame, outcome: str, unsensed_s=()) -> pd.DataFrame:
     -------
     pandas.DataFrame
         One row per kept step: ``time_s`` (its decision point), ``step_end_s`` (the next one, or the end),
-        ``gait``, x1..x6, the step's ground truth where the log has it, ``Z`` (int8), renumbered from 0.
+        ``gait``, ``speed_cmd_mps`` (the speed commanded at its decision point, where the log has it), x1..x6,
+        the step's ground truth where the log has it, ``Z`` (int8), renumbered from 0.
 
     Raises
     ------
@@ -190,6 +191,8 @@ def step_labels(log: pd.DataFrame, outcome: str, unsensed_s=()) -> pd.DataFrame:
     ends = np.append(time_s[decisions[1:]], time_s[-1]) if decisions else np.empty(0)
     index = np.asarray(decisions, dtype=int)
     rows = pd.DataFrame({"time_s": time_s[index], "step_end_s": ends, "gait": log["gait"].to_numpy()[index]})
+    if "speed_cmd_mps" in log.columns:
+        rows["speed_cmd_mps"] = log["speed_cmd_mps"].to_numpy(dtype=float)[index]
     rows[list(MEASUREMENTS[:4])] = np.asarray(means).reshape(len(index), 4)
     rows[list(MEASUREMENTS[4:])] = log[list(MEASUREMENTS[4:])].to_numpy(dtype=float)[index - 1]
     step = np.searchsorted(index, np.arange(len(log)), side="right") - 1  # the step each sample belongs to
@@ -287,8 +290,8 @@ def training_table(episodes, limits, horizon, unsensed_s=None) -> tuple[pd.DataF
     Returns
     -------
     rows : pandas.DataFrame
-        ``episode``, ``time_s``, the measured nodes (raw readings), ``gait``,
-        Y1..Y3 and Z. Rows with a reading missing (the laser sees nothing
+        ``episode``, ``time_s``, ``speed_cmd_mps`` (where the logs have it), the measured nodes (raw readings),
+        ``gait``, Y1..Y3 and Z. Rows with a reading missing (the laser sees nothing
         there) are dropped: the fits need every reading.
     fall_times_s : dict
         Episode -> time of its fall [s].
@@ -306,7 +309,8 @@ def training_table(episodes, limits, horizon, unsensed_s=None) -> tuple[pd.DataF
         if outcome == "fall":
             fall_times_s[episode] = float(log.loc[log["fall"].astype(bool), "time_s"].iloc[0])
         renamed = labelled.rename(columns=dict(zip(limits.columns, limits.nodes)))
-        tables.append(renamed[["time_s", *limits.nodes, "gait", "Y1", "Y2", "Y3", "Z"]].assign(episode=episode))
+        speed = ["speed_cmd_mps"] if "speed_cmd_mps" in renamed.columns else []
+        tables.append(renamed[["time_s", *speed, *limits.nodes, "gait", "Y1", "Y2", "Y3", "Z"]].assign(episode=episode))
     rows = pd.concat(tables, ignore_index=True)
     return rows[np.isfinite(rows[list(limits.nodes)]).all(axis=1)].reset_index(drop=True), fall_times_s
 

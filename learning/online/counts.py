@@ -177,7 +177,7 @@ class StreamingCounts:
         return {node: conditional(self.counts[node] + self.prior[node])[..., 1] for node in self.fitted}
 
     def model(self, limits: GaitLimits, cpt_source: str = "learned online",
-              fall_horizon: str | float | None = None, typical_readings=None) -> FallingRiskModel:
+              meaning: dict | None = None) -> FallingRiskModel:
         """A :class:`FallingRiskModel` of the tables now (about 2 ms: a pgmpy network and its compiled evaluator).
 
         Parameters
@@ -186,10 +186,9 @@ class StreamingCounts:
             Its x_max per gait; its gaits must be these counts' gaits.
         cpt_source : str
             Recorded in the model.
-        fall_horizon : str or float, optional
-            What the rows' Z meant (:class:`~falling_risk.FallingRiskModel`), recorded in the model.
-        typical_readings : mapping of str to sequence of float, optional
-            Per gait, what it usually reads (:class:`~falling_risk.FallingRiskModel`), recorded in the model.
+        meaning : dict, optional
+            How to read the model's S (:attr:`falling_risk.FallingRiskModel.meaning` of the model the counts
+            learn from): what the rows' Z meant, the typical readings, the stability demand.
 
         Returns
         -------
@@ -198,7 +197,7 @@ class StreamingCounts:
         if tuple(limits.gaits) != self.gaits:
             raise ValueError(f"limits: gaits {list(limits.gaits)} are not the counts' {list(self.gaits)}")
         return FallingRiskModel.from_tables(self.structure, limits, self.p_true(), cpt_source=cpt_source,
-                                            fall_horizon=fall_horizon, typical_readings=typical_readings)
+                                            **(meaning or {}))
 
     # --- checks and forgetting ------------------------------------------------------------------------
     def _checked_states(self, states) -> np.ndarray:

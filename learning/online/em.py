@@ -46,8 +46,8 @@ class OnlineEM:
     Attributes
     ----------
     start : FallingRiskModel
-        The model the counts started from; every model of the counts takes its x_max table, its
-        ``fall_horizon`` and its typical readings.
+        The model the counts started from; every model of the counts takes its x_max table and its
+        :attr:`~falling_risk.FallingRiskModel.meaning`.
     counts : StreamingCounts
         The expected counts so far, over the start model's prior.
     log_likelihood : list of float
@@ -90,7 +90,7 @@ class OnlineEM:
         counts : StreamingCounts
             As :func:`learning.online.checkpoint.load_checkpoint` read them.
         start : FallingRiskModel
-            The model the counts started from: its x_max table, ``fall_horizon`` and typical readings.
+            The model the counts started from: its x_max table and its meaning.
         log_likelihood : sequence of float
             The batches' prequential scores so far.
         chunk_rows : int
@@ -113,9 +113,7 @@ class OnlineEM:
     def model(self) -> FallingRiskModel:
         """The model of the tables now (built on first use after a step)."""
         if self._model is None:
-            start = self.start
-            self._model = self.counts.model(start.limits, fall_horizon=start.fall_horizon,
-                                            typical_readings=start.typical_readings)
+            self._model = self.counts.model(self.start.limits, meaning=self.start.meaning)
         return self._model
 
     def step(self, rows: pd.DataFrame) -> None:

@@ -36,7 +36,6 @@ from learning.online.labels import DelayedLabels, LabelCounts
 from robot.episode.closed_loop import course_config, locomotion_policy
 from robot.episode.measurements import MEASUREMENTS
 from robot.episode.runner import Episode, run_episode
-from robot.locomotion.parameters import LocomotionParameters
 
 #: --start -> the model the first run decides on.
 START_MODELS = ("learned", "hand-set", "uniform")
@@ -197,7 +196,6 @@ def online_runs(course: str, runs: int, start: str, out, strategy: str = "both",
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    params = LocomotionParameters()
     prior_rows = PRIOR_ROWS[start] if prior_rows is None else prior_rows
     settings = {"course": str(course), "start": start, "strategy": strategy, "first_seed": first_seed,
                 "prior_rows": prior_rows, "forgetting": forgetting, "batch_rows": batch_rows, "duration_s": duration_s}
@@ -207,8 +205,8 @@ def online_runs(course: str, runs: int, start: str, out, strategy: str = "both",
     labels.counts = label_counts
     for run in range(len(table), runs):
         seed = first_seed + run
-        policy = OnlineLearningPolicy(locomotion_policy(learner.model, strategy, params), learner, labels, batch_rows)
-        episode = run_episode(course_config(course, params, seed, duration_s), policy)
+        policy = OnlineLearningPolicy(locomotion_policy(learner.model, strategy), learner, labels, batch_rows)
+        episode = run_episode(course_config(course, seed=seed, duration_s=duration_s), policy)
         policy.finish(episode)
         scored = pd.concat(policy.scored, ignore_index=True).assign(run=run) if policy.scored else pd.DataFrame()
         stream.append(scored)

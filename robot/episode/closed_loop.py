@@ -32,13 +32,34 @@ COURSE_MODEL = HANDSET_MODEL
 STRATEGIES = {"both": (True, True), "selection": (True, False), "speed": (False, True), "fixed": (False, False)}
 
 
+def course_parameters(model: FallingRiskModel, params: LocomotionParameters | None = None) -> LocomotionParameters:
+    """The locomotion parameters of a closed loop on ``model``: ``params`` if given, else Table I with its D.
+
+    Parameters
+    ----------
+    model : FallingRiskModel
+        Its ``stability_demand`` (None: Table I's 1/2) replaces Table I's when ``params`` is None.
+    params : LocomotionParameters, optional
+        Used as they are.
+
+    Returns
+    -------
+    LocomotionParameters
+    """
+    if params is not None:
+        return params
+    if model.stability_demand is None:
+        return LocomotionParameters()
+    return LocomotionParameters(stability_demand=model.stability_demand)
+
+
 def locomotion_policy(model: FallingRiskModel, strategy: str = "both", params: LocomotionParameters | None = None,
                       initial_gait: str = "biped") -> LocomotionPolicy:
     """The closed loop on ``model``: the locomotion layer deciding on its Falling Risk at every decision point.
 
     A model of the risk of one step (``fall_horizon="step"``) is read as its committed risk over
     :data:`~robot.gait.transition.TRANSITION_GROUND_M`; a model's typical readings give the x1..x4 of a gait
-    not in use.
+    not in use, and its stability demand replaces Table I's D (:func:`course_parameters`).
 
     Parameters
     ----------
@@ -47,7 +68,7 @@ def locomotion_policy(model: FallingRiskModel, strategy: str = "both", params: L
     strategy : str
         A key of :data:`STRATEGIES`: which of gait selection and speed adjustment run.
     params : LocomotionParameters, optional
-        Table I by default.
+        Table I with the model's stability demand by default (:func:`course_parameters`).
     initial_gait : str
         The gait the robot starts in.
 
@@ -64,6 +85,7 @@ def locomotion_policy(model: FallingRiskModel, strategy: str = "both", params: L
         raise ValueError(f"strategy: expected one of {sorted(STRATEGIES)}, got {strategy!r}")
     selection, speed = STRATEGIES[strategy]
     lengths = {gait: WALKERS[check_gait(gait)].step_length_m for gait in model.gaits}
+    params = course_parameters(model, params)
     commitment_m = TRANSITION_GROUND_M if model.fall_horizon == STEP else None
     typical = model.typical_readings
     typical_errors = None if typical is None else {gait: typical[gait][:4] for gait in model.gaits}
@@ -85,7 +107,7 @@ def run_course(course: str = "paper_experiment", model: FallingRiskModel | None 
     strategy : str
         A key of :data:`STRATEGIES`.
     params : LocomotionParameters, optional
-        Table I by default.
+        Table I with the model's stability demand by default (:func:`course_parameters`).
     seed : int
         Of the sensor noise and of rough ground.
     duration_s : float
@@ -99,8 +121,9 @@ def run_course(course: str = "paper_experiment", model: FallingRiskModel | None 
     -------
     Episode
     """
-    params = params or LocomotionParameters()
-    policy = locomotion_policy(model or load_model(COURSE_MODEL), strategy, params)
+    model = model or load_model(COURSE_MODEL)
+    params = course_parameters(model, params)
+    policy = locomotion_policy(model, strategy, params)
     return run_episode(course_config(course, params, seed, duration_s, record_poses), policy, progress=progress)
 
 

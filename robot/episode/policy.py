@@ -23,7 +23,7 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 
 from robot.episode.measurements import MEASUREMENTS
-from robot.locomotion.forecast import committed_risk
+from robot.locomotion.forecast import committed_risk, window_steps
 from robot.locomotion.layer import LocomotionLayer
 from robot.locomotion.parameters import LocomotionParameters
 from robot.sim.laser import Scan, terrain_ahead
@@ -142,9 +142,10 @@ class LocomotionPolicy:
         distance from step n, forecast as far beyond the horizon as it needs. None (the default): on the
         forecast as it is, the paper's case.
     typical_errors : mapping of str to sequence of float, optional
-        Per gait, the x1..x4 it usually reads (a learned model's
-        :attr:`~falling_risk.FallingRiskModel.typical_readings`): a gait not in use is forecast on them. None
-        (the default): on the errors it last had in use (see :meth:`horizon_measurements`).
+        Per gait, the x1..x4 it usually reads, all positive (a learned model's
+        :attr:`~falling_risk.FallingRiskModel.typical_readings`): a gait not in use is forecast on them, scaled
+        as the gait in use reads against its own. None (the default): on the errors it last had in use (see
+        :meth:`horizon_measurements`).
     """
 
     def __init__(self, forecast, step_length_m: dict[str, Callable[[float], float]],
@@ -179,14 +180,19 @@ class LocomotionPolicy:
         (v_n for the gait in use, v_b for the others) per step; step n reads
         the terrain where it lands, n + 1 step lengths ahead. The errors
         x1..x4 cannot be predicted, so every step keeps the current ones. A
-        gait not in use has no errors of its own now: it takes its
-        :attr:`typical_errors`, or without them those it last had when in use
-        (the current ones until it has been used). The errors of one gait,
-        measured against its own references, say little about another: 0.08 m
-        of crawl ZMP error read against the biped's x1_max kept the biped's
-        risk near 0.7 and the robot crawling on flat ground; a biped stumbling
-        against a riser made a learned quadruped's risk 0.26 a step, against
-        0.03 on its typical errors.
+        gait not in use has no errors of its own now. With
+        :attr:`typical_errors` it takes its typical errors, each scaled by the
+        ratio of the current error of the gait in use to that gait's typical
+        one: the ground that doubles the crawl's errors is read as doubling
+        the biped's. Without them it takes those it last had when in use (the
+        current ones until it has been used). The errors of one gait, measured
+        against its own references, say little about another as they are:
+        0.08 m of crawl ZMP error read against the biped's x1_max kept the
+        biped's risk near 0.7 and the robot crawling on flat ground; a biped
+        stumbling against a riser made a learned quadruped's risk 0.26 a step,
+        against 0.03 on its typical errors. Read on its typical errors alone,
+        the biped looked safe again on the cushions the crawl was crossing, and
+        the robot changed gait back and forth (six changes, then a fall).
         With no scan yet, or where the scan does not reach, x5 and x6 are NaN:
         the forecast reads that as the worst case.
 
@@ -211,7 +217,7 @@ class LocomotionPolicy:
             if gait == point.gait or self.typical_errors is None:
                 rows[g, :, :4] = self._last_errors.get(gait, point.errors)
             else:
-                rows[g, :, :4] = self.typical_errors[gait]
+                rows[g, :, :4] = self.typical_errors[gait] * point.errors / self.typical_errors[point.gait]
             positions = point.cog_x_m + (steps + 1) * self._step_length_m(gait)
             if point.scan is not None:
                 rows[g, :, 4], rows[g, :, 5] = terrain_ahead(point.scan, positions)
@@ -227,7 +233,7 @@ class LocomotionPolicy:
         """
         if self.commitment_m is None:
             return [0] * len(self.layer.gaits)
-        return [int(np.ceil(self.commitment_m / self._step_length_m(gait) - 1e-9)) for gait in self.layer.gaits]
+        return [window_steps(self.commitment_m, self._step_length_m(gait)) for gait in self.layer.gaits]
 
     def risk(self, point: DecisionPoint) -> tuple[np.ndarray, np.ndarray]:
         """The risk the layer decides on (n_gaits, N + 1) and the measurements of its steps n = 0..N.
@@ -291,13 +297,13 @@ class LocomotionPolicy:
 
 
 def _checked_errors(errors: Mapping[str, Sequence[float]], gaits: tuple[str, ...]) -> dict[str, np.ndarray]:
-    """``errors`` as one array of four finite x1..x4 per gait, or a ValueError naming what is wrong."""
+    """``errors`` as one array of four positive finite x1..x4 per gait, or a ValueError naming what is wrong."""
     missing = set(gaits) - set(errors)
     if missing:
         raise ValueError(f"typical_errors: no x1..x4 for gait(s) {sorted(missing)}")
     table = {gait: np.asarray(errors[gait], dtype=float) for gait in gaits}
-    bad = [gait for gait, row in table.items() if row.shape != (4,) or not np.isfinite(row).all()]
+    bad = [gait for gait, row in table.items() if row.shape != (4,) or not (np.isfinite(row) & (row > 0)).all()]
     if bad:
-        raise ValueError(f"typical_errors: four finite readings x1..x4 per gait, not {[errors[g] for g in bad]} "
-                         f"for {bad}")
+        raise ValueError(f"typical_errors: four positive finite readings x1..x4 per gait, not "
+                         f"{[errors[g] for g in bad]} for {bad}")
     return table

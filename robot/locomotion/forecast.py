@@ -97,6 +97,28 @@ class FallingRiskForecast:
         return self.model.risk_batch(x, on_missing=self.on_missing)[gait, :, gait]
 
 
+def window_steps(ground_m: float, step_length_m: float) -> int:
+    """W: the steps after the current one that cover ``ground_m`` at ``step_length_m`` a step (1e-9 m of slack).
+
+    Parameters
+    ----------
+    ground_m : float
+        The ground a change of gait covers [m].
+    step_length_m : float
+        How far the gait advances per step [m], positive.
+
+    Returns
+    -------
+    int
+
+    Examples
+    --------
+    >>> window_steps(0.6, 0.12), window_steps(0.6, 0.05)
+    (5, 12)
+    """
+    return int(np.ceil(ground_m / step_length_m - 1e-9))
+
+
 def committed_risk(step_risk: np.ndarray, window_steps, n_steps: int) -> np.ndarray:
     """The risk of being at step n of each gait: a fall over the steps a change of gait begun there would cross.
 
