@@ -17,26 +17,22 @@ uses the model and its campaign only, never a course.
 
 from __future__ import annotations
 
-from typing import Callable, Mapping
-
 import numpy as np
 import pandas as pd
 from sklearn.metrics import roc_curve
 
 from falling_risk.model import FallingRiskModel
 from learning.base import InvalidTrainingDataError, falling_risk_of_rows
-from robot.locomotion.forecast import window_steps
 
 
-def committed_windows(rows: pd.DataFrame, risk: np.ndarray, step_length_m: Mapping[str, Callable[[float], float]],
-                      ground_m: float) -> pd.DataFrame:
+def committed_windows(rows: pd.DataFrame, risk: np.ndarray) -> pd.DataFrame:
     """Each step's committed risk over the steps its episode then took, and whether a fall came among them.
 
-    Step k of gait a at the commanded speed v commits the robot to the
-    steps k .. k + W, W = :func:`~robot.locomotion.forecast.window_steps`
-    (``ground_m``, step length of a at v), as the locomotion layer counts
-    them. Its committed risk is 1 - prod (1 - S) over the risks those steps
-    were given. A window that the end of an episode cuts short is kept only
+    Step k commits the robot to the steps k .. k + W, W its
+    ``window_steps`` (:func:`learning.campaign.labels.commitment`: the
+    ground a change of gait covers, in steps of its gait at its commanded
+    speed, as the locomotion layer counts them). Its committed risk is
+    1 - prod (1 - S) over the risks those steps were given. A window that the end of an episode cuts short is kept only
     if the episode fell within it; otherwise what would have followed is not
     known (censored).
 
@@ -44,13 +40,9 @@ def committed_windows(rows: pd.DataFrame, risk: np.ndarray, step_length_m: Mappi
     ----------
     rows : pandas.DataFrame
         Step rows (:func:`learning.campaign.labels.training_table` at horizon ``"step"``): ``episode``,
-        ``time_s``, ``gait``, ``speed_cmd_mps`` and ``Z``.
+        ``time_s``, ``window_steps`` and ``Z``.
     risk : numpy.ndarray
         S of each row's own gait, shape (len(rows),).
-    step_length_m : mapping of str to callable
-        Per gait, speed [m/s] -> how far [m] it advances per step.
-    ground_m : float
-        The ground a change of gait covers [m].
 
     Returns
     -------
@@ -60,23 +52,22 @@ def committed_windows(rows: pd.DataFrame, risk: np.ndarray, step_length_m: Mappi
     Raises
     ------
     InvalidTrainingDataError
-        If ``rows`` lacks a column, or holds a gait without a step length or a speed that is not positive.
+        If ``rows`` lacks a column, or a step's window is not a whole number of steps (NaN: a step at which its
+        gait does not advance).
     """
-    missing = [c for c in ("episode", "time_s", "gait", "speed_cmd_mps", "Z") if c not in rows.columns]
+    missing = [c for c in ("episode", "time_s", "window_steps", "Z") if c not in rows.columns]
     if missing:
         raise InvalidTrainingDataError(f"rows: missing column(s) {missing}")
-    unknown = sorted(set(rows["gait"]) - set(step_length_m))
-    if unknown:
-        raise InvalidTrainingDataError(f"rows: no step length for gait(s) {unknown}")
-    if not (rows["speed_cmd_mps"] > 0).all():
-        raise InvalidTrainingDataError("rows: every step's 'speed_cmd_mps' must be positive")
+    window = rows["window_steps"].to_numpy(dtype=float)
+    if not (np.isfinite(window) & (window >= 0) & (window == np.round(window))).all():
+        raise InvalidTrainingDataError("rows: every step's 'window_steps' must be a whole number >= 0 "
+                                       "(NaN: its gait did not advance at its commanded speed)")
     table = rows.assign(risk=np.asarray(risk, dtype=float)).sort_values(["episode", "time_s"], kind="stable")
     windows = []
     for _, episode in table.groupby("episode", sort=False):
         survival = np.concatenate([[0.0], np.cumsum(np.log1p(-np.clip(episode["risk"].to_numpy(), 0, 1 - 1e-12)))])
         falls = np.concatenate([[0], np.cumsum(episode["Z"].to_numpy())])
-        width = np.array([window_steps(ground_m, step_length_m[g](v))
-                          for g, v in zip(episode["gait"], episode["speed_cmd_mps"])])
+        width = episode["window_steps"].to_numpy(dtype=int)
         start = np.arange(len(episode))
         end = np.minimum(start + width + 1, len(episode))
         fall_within = falls[end] > falls[start]
@@ -86,8 +77,7 @@ def committed_windows(rows: pd.DataFrame, risk: np.ndarray, step_length_m: Mappi
     return pd.concat(windows, ignore_index=True)
 
 
-def stability_demand(model: FallingRiskModel, rows: pd.DataFrame,
-                     step_length_m: Mapping[str, Callable[[float], float]], ground_m: float) -> float:
+def stability_demand(model: FallingRiskModel, rows: pd.DataFrame) -> float:
     """D for ``model``: the committed risk of the largest Youden index on ``rows`` (see the module docstring).
 
     Parameters
@@ -96,10 +86,6 @@ def stability_demand(model: FallingRiskModel, rows: pd.DataFrame,
         A model of one step's risk.
     rows : pandas.DataFrame
         Held-out step rows, as :func:`committed_windows` takes them.
-    step_length_m : mapping of str to callable
-        Per gait, speed [m/s] -> step length [m].
-    ground_m : float
-        The ground a change of gait covers [m].
 
     Returns
     -------
@@ -113,23 +99,22 @@ def stability_demand(model: FallingRiskModel, rows: pd.DataFrame,
 
     Examples
     --------
-    Two episodes of six steps of 0.1 m, the second with growing errors and a fall in its last step; a change
-    of gait covers 0.2 m, so each step commits the robot to the two after it. The first episode ends without
-    a fall, so its last two windows are censored:
+    Two episodes of six steps, the second with growing errors and a fall in its last step; each step commits
+    the robot to the two after it. The first episode ends without a fall, so its last two windows are
+    censored:
 
     >>> from falling_risk import paper_model
     >>> rows = pd.DataFrame({"episode": [0] * 6 + [1] * 6, "time_s": list(range(6)) * 2, "gait": "biped",
-    ...                      "speed_cmd_mps": 0.1, "Z": [0] * 11 + [1], "X1": [0.0] * 9 + [0.05, 0.1, 0.2],
+    ...                      "window_steps": 2, "Z": [0] * 11 + [1], "X1": [0.0] * 9 + [0.05, 0.1, 0.2],
     ...                      "X2": 0.0, "X3": 0.0, "X4": 0.0, "X5": 0.0, "X6": 0.0})
-    >>> lengths = {"biped": lambda v: v}
-    >>> windows = committed_windows(rows, falling_risk_of_rows(paper_model(), rows), lengths, ground_m=0.2)
+    >>> windows = committed_windows(rows, falling_risk_of_rows(paper_model(), rows))
     >>> windows.round(3).values.tolist()  # doctest: +NORMALIZE_WHITESPACE
     [[0.067, False], [0.067, False], [0.067, False], [0.067, False], [0.067, False], [0.244, False],
      [0.394, False], [0.515, True], [0.387, True], [0.217, True]]
-    >>> round(stability_demand(paper_model(), rows, lengths, ground_m=0.2), 3)  # all 3 falls, 2 of 7 others
+    >>> round(stability_demand(paper_model(), rows), 3)  # all 3 falls, 2 of 7 others
     0.217
     """
-    windows = committed_windows(rows, falling_risk_of_rows(model, rows), step_length_m, ground_m)
+    windows = committed_windows(rows, falling_risk_of_rows(model, rows))
     if windows["fall_within"].nunique() != 2:
         raise InvalidTrainingDataError("rows: the stability demand needs windows with a fall and windows without")
     fpr, tpr, thresholds = roc_curve(windows["fall_within"], windows["committed_risk"])

@@ -49,8 +49,6 @@ from learning.demand import stability_demand
 from learning.em import SoftEvidenceEM
 from learning.evaluation import compare, plot_calibration
 from learning.structure import StructureSearch
-from robot.gait.switcher import WALKERS, check_gait
-from robot.gait.transition import TRANSITION_GROUND_M
 
 #: Horizons of the label Z: the time step k, or H [s]. The model written is fitted for the first: the risk of
 #: one step is what the locomotion layer's reward sums (docs/learning.md, "Labels and splits"); a fall within 1 s
@@ -306,9 +304,8 @@ def _horizon(episodes, pushes: dict, split: dict, horizon, hand_set: FallingRisk
 
 def _stability_demand(model: FallingRiskModel, validation: pd.DataFrame) -> float | str:
     """D of a model of one step's risk on the validation episodes, or why there is none."""
-    lengths = {gait: WALKERS[check_gait(gait)].step_length_m for gait in model.gaits}
     try:
-        return round(stability_demand(model, validation, lengths, TRANSITION_GROUND_M), 4)
+        return round(stability_demand(model, validation), 4)
     except InvalidTrainingDataError as error:
         return f"none, Table I's 1/2 stays ({error})"
 

@@ -97,4 +97,5 @@ def test_installed_the_command_line_runs_the_demo_and_lists_every_command(instal
 
     assert (elsewhere / "out" / "summary.txt").read_text() == run(out_dir=tmp_path) + "\n"
     assert (elsewhere / "out" / "risk.png").read_bytes()[:4] == b"\x89PNG"
-    assert printed.startswith("Falling Risk over 1000 samples")
+    rows = len((ROOT / "data" / "measurements" / "demo_walk.csv").read_text().splitlines()) - 1  # less the header
+    assert printed.startswith(f"Falling Risk over {rows} samples")

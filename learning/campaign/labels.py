@@ -58,7 +58,9 @@ import pandas as pd
 from falling_risk.model import STEP  # the horizon of step_labels, and the fall_horizon of its models
 from robot.episode.measurements import MEASUREMENTS
 from robot.episode.observe import MIN_SAMPLES, mean_errors
-from robot.gait.switcher import TRANSITION, WALKING
+from robot.gait.switcher import TRANSITION, WALKERS, WALKING
+from robot.gait.transition import TRANSITION_GROUND_M
+from robot.locomotion.forecast import window_steps
 
 #: Episode outcomes that carry labels (see the module docstring).
 LABELLED_OUTCOMES = ("fall", "goal", "timeout")
@@ -155,8 +157,9 @@ def step_labels(log: pd.DataFrame, outcome: str, unsensed_s=()) -> pd.DataFrame:
     -------
     pandas.DataFrame
         One row per kept step: ``time_s`` (its decision point), ``step_end_s`` (the next one, or the end),
-        ``gait``, ``speed_cmd_mps`` (the speed commanded at its decision point, where the log has it), x1..x6,
-        the step's ground truth where the log has it, ``Z`` (int8), renumbered from 0.
+        ``gait``, ``speed_cmd_mps`` (the speed commanded at its decision point, where the log has it) and
+        ``window_steps`` (the steps after it that a change of gait begun there would cross, :func:`commitment`),
+        x1..x6, the step's ground truth where the log has it, ``Z`` (int8), renumbered from 0.
 
     Raises
     ------
@@ -193,6 +196,7 @@ def step_labels(log: pd.DataFrame, outcome: str, unsensed_s=()) -> pd.DataFrame:
     rows = pd.DataFrame({"time_s": time_s[index], "step_end_s": ends, "gait": log["gait"].to_numpy()[index]})
     if "speed_cmd_mps" in log.columns:
         rows["speed_cmd_mps"] = log["speed_cmd_mps"].to_numpy(dtype=float)[index]
+        rows["window_steps"] = [commitment(gait, speed) for gait, speed in zip(rows["gait"], rows["speed_cmd_mps"])]
     rows[list(MEASUREMENTS[:4])] = np.asarray(means).reshape(len(index), 4)
     rows[list(MEASUREMENTS[4:])] = log[list(MEASUREMENTS[4:])].to_numpy(dtype=float)[index - 1]
     step = np.searchsorted(index, np.arange(len(log)), side="right") - 1  # the step each sample belongs to
@@ -210,6 +214,33 @@ def step_labels(log: pd.DataFrame, outcome: str, unsensed_s=()) -> pd.DataFrame:
     if outcome == "fall":
         keep &= (rows["time_s"] <= fall_s).to_numpy()
     return rows[keep].reset_index(drop=True)
+
+
+def commitment(gait: str, speed_mps: float) -> float:
+    """W: the steps of ``gait`` after this one that a change of gait begun now would still cross.
+
+    As the locomotion layer counts them (:meth:`robot.episode.policy.LocomotionPolicy.commitment_steps`):
+    :data:`~robot.gait.transition.TRANSITION_GROUND_M` over the gait's step length at ``speed_mps``.
+
+    Parameters
+    ----------
+    gait : str
+        A walker's gait.
+    speed_mps : float
+        The commanded speed [m/s].
+
+    Returns
+    -------
+    float
+        W, a whole number; NaN for a speed at which the gait does not advance.
+
+    Examples
+    --------
+    >>> commitment("quadruped", 0.025), commitment("biped", 0.0)
+    (12.0, nan)
+    """
+    length_m = WALKERS[gait].step_length_m(speed_mps)
+    return float(window_steps(TRANSITION_GROUND_M, length_m)) if length_m > 0 else math.nan
 
 
 def _fall_time_s(log: pd.DataFrame, outcome: str, needed) -> float:
@@ -290,7 +321,8 @@ def training_table(episodes, limits, horizon, unsensed_s=None) -> tuple[pd.DataF
     Returns
     -------
     rows : pandas.DataFrame
-        ``episode``, ``time_s``, ``speed_cmd_mps`` (where the logs have it), the measured nodes (raw readings),
+        ``episode``, ``time_s``, ``speed_cmd_mps`` and ``window_steps`` (of step rows, where the logs have the
+        speed), the measured nodes (raw readings),
         ``gait``, Y1..Y3 and Z. Rows with a reading missing (the laser sees nothing
         there) are dropped: the fits need every reading.
     fall_times_s : dict
@@ -309,7 +341,7 @@ def training_table(episodes, limits, horizon, unsensed_s=None) -> tuple[pd.DataF
         if outcome == "fall":
             fall_times_s[episode] = float(log.loc[log["fall"].astype(bool), "time_s"].iloc[0])
         renamed = labelled.rename(columns=dict(zip(limits.columns, limits.nodes)))
-        speed = ["speed_cmd_mps"] if "speed_cmd_mps" in renamed.columns else []
+        speed = ["speed_cmd_mps", "window_steps"] if "window_steps" in renamed.columns else []
         tables.append(renamed[["time_s", *speed, *limits.nodes, "gait", "Y1", "Y2", "Y3", "Z"]].assign(episode=episode))
     rows = pd.concat(tables, ignore_index=True)
     return rows[np.isfinite(rows[list(limits.nodes)]).all(axis=1)].reset_index(drop=True), fall_times_s
