@@ -262,3 +262,16 @@ def test_model_errors_are_drawn_into_the_simulated_body_only():
         BodyErrors(mass_scale=0.0)
     with pytest.raises(ValueError, match="torso_com_offset_m"):
         BodyErrors(torso_com_offset_m=(0.5, 0.0, 0.0))
+
+
+def test_the_harder_campaign_draws_every_sensed_condition_past_the_default_range_and_no_push():
+    default, harder = load_campaign_config("default").values, load_campaign_config("harder").values
+    past = {"course.rough.height_m": "above", "course.bumps.height_m": "above", "course.steps.rise_m": "above",
+            "course.slope.angle_rad": "above", "model.mass_scale": "above", "model.torso_com_x_m": "above",
+            "model.servo_gain_scale": "below"}
+    for key, side in past.items():
+        low, high = harder[key]
+        assert (low >= default[key][1]) if side == "above" else (high <= default[key][0]), key
+    assert list(harder["pushes.count"]) == [0, 0]
+    same = set(default) - set(past) - {"name", "description", "episodes", "pushes.count"}
+    assert {key: harder[key] for key in same} == {key: default[key] for key in same}
