@@ -20,7 +20,7 @@ import pandas as pd
 
 from falling_risk.bundled import DEFAULT_MODEL, DEMO_MEASUREMENTS
 from falling_risk.errors import InvalidMeasurementError
-from falling_risk.limits import ERROR_READINGS
+from falling_risk.limits import ERROR_READINGS, errors_in_other_gait
 from falling_risk.model import STEP, FallingRiskModel
 from falling_risk.persistence import load_model
 
@@ -103,7 +103,7 @@ def load_gaits(path, gaits) -> np.ndarray | None:
 
 
 def risk_as_walked(model: FallingRiskModel, x: np.ndarray, walked: np.ndarray | None) -> np.ndarray:
-    """S(a) per row, each gait on the readings it would have: its own if walked, else its typical errors.
+    """S(a) per row, each gait on the readings it would have: its own if walked, else its typical errors, scaled.
 
     Parameters
     ----------
@@ -111,8 +111,9 @@ def risk_as_walked(model: FallingRiskModel, x: np.ndarray, walked: np.ndarray | 
     x : ndarray of shape (n_rows, n_measured)
         The readings, NaN where missing (read as the worst case).
     walked : ndarray of str or None
-        The gait walked in each row (:func:`load_gaits`). None, or a model without typical readings: every gait
-        is read on the row as it is.
+        The gait walked in each row (:func:`load_gaits`). A gait not walked takes
+        :func:`~falling_risk.limits.errors_in_other_gait`, as the locomotion layer reads it. None, or a model without
+        typical readings: every gait is read on the row as it is.
 
     Returns
     -------
@@ -122,8 +123,11 @@ def risk_as_walked(model: FallingRiskModel, x: np.ndarray, walked: np.ndarray | 
     if walked is None or typical is None:
         return model.risk_batch(x, on_missing="worst_case")
     rows = np.repeat(x[:, None, :], len(model.gaits), axis=1)
+    typical_walked = np.array([typical[w][:ERROR_READINGS] for w in walked]).reshape(len(x), ERROR_READINGS)
     for g, gait in enumerate(model.gaits):
-        rows[walked != gait, g, :ERROR_READINGS] = typical[gait][:ERROR_READINGS]
+        other = walked != gait
+        rows[other, g, :ERROR_READINGS] = errors_in_other_gait(x[other, :ERROR_READINGS], typical_walked[other],
+                                                               typical[gait][:ERROR_READINGS])
     gait = np.arange(len(model.gaits))
     return model.risk_batch(rows, on_missing="worst_case")[:, gait, gait]
 
@@ -146,7 +150,8 @@ def summarise(model: FallingRiskModel, time_s: np.ndarray, x: np.ndarray, s: np.
     lines.append("lowest-risk gait: " + ", ".join(f"{g} {100 * f:.0f} %" for g, f in zip(model.gaits, safest)))
     if walked is not None:
         shares = ", ".join(f"{g} {100 * np.mean(walked == g):.0f} %" for g in model.gaits)
-        read = ("on its typical errors x1..x4" if model.typical_readings is not None
+        read = ("on its typical errors x1..x4, scaled as the gait walked reads against its own"
+                if model.typical_readings is not None
                 else "on the readings of the gait walked (the model has no typical readings)")
         lines.append(f"gait walked: {shares}; a gait not walked is read {read}")
     dropped = ~np.isfinite(x)

@@ -63,6 +63,33 @@ PAPER_MEASUREMENTS: tuple[Measurement, ...] = (
 ERROR_READINGS = 4
 
 
+def errors_in_other_gait(errors, typical_walked, typical_other) -> np.ndarray:
+    """x1..x4 of a gait not walked, from the errors of the gait walked: its typical errors, scaled node by node.
+
+    A gait's errors, measured against its own references, say little about another gait's as they are. Read
+    relative to what each gait usually reads, they transfer: ground that doubles the crawl's errors is read as
+    doubling the biped's.
+
+    Parameters
+    ----------
+    errors : array_like
+        x1..x4 measured in the gait walked, shape (..., 4).
+    typical_walked, typical_other : array_like
+        The typical x1..x4 of the gait walked and of the other gait, positive, broadcast against ``errors``.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``typical_other * errors / typical_walked``.
+
+    Examples
+    --------
+    >>> errors_in_other_gait([0.04, 0.01, 0.01, 0.1], [0.02, 0.005, 0.005, 0.08], [0.017, 0.006, 0.006, 0.04])
+    array([0.034, 0.012, 0.012, 0.05 ])
+    """
+    return np.asarray(typical_other, dtype=float) * np.asarray(errors, dtype=float) / np.asarray(typical_walked)
+
+
 def _tipping_rate_rad_s(edge_angle_rad: float, cog_height_m: float) -> float:
     """Torso rate whose kinetic energy lifts the COG over the support edge."""
     return math.sqrt(2 * 9.81 * (1 - math.cos(edge_angle_rad)) / cog_height_m)

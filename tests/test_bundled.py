@@ -82,7 +82,8 @@ def test_a_gait_not_walked_is_read_on_its_typical_errors_and_the_terrain_ahead(t
     walked = load_gaits(DEMO_MEASUREMENTS, model.gaits)
     s = risk_as_walked(model, x, walked)
     np.testing.assert_array_equal(s[:, 0], model.risk_batch(x)[:, 0])  # the biped walked: its own readings
-    typical = np.column_stack([np.tile(model.typical_readings["quadruped"][:4], (len(x), 1)), x[:, 4:]])
+    scaled = x[:, :4] * np.array(model.typical_readings["quadruped"][:4]) / model.typical_readings["biped"][:4]
+    typical = np.column_stack([scaled, x[:, 4:]])  # as far from its typical errors as the biped from its own
     np.testing.assert_array_equal(s[:, 1], model.risk_batch(typical)[:, 1])
     np.testing.assert_array_equal(risk_as_walked(paper_model(), x, walked), paper_model().risk_batch(x))
     (tmp_path / "crawl.csv").write_text(DEMO_MEASUREMENTS.read_text().replace("biped", "crawl", 1))

@@ -22,6 +22,7 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
+from falling_risk.limits import errors_in_other_gait
 from robot.episode.measurements import MEASUREMENTS
 from robot.locomotion.forecast import committed_risk, window_steps
 from robot.locomotion.layer import LocomotionLayer
@@ -217,7 +218,8 @@ class LocomotionPolicy:
             if gait == point.gait or self.typical_errors is None:
                 rows[g, :, :4] = self._last_errors.get(gait, point.errors)
             else:
-                rows[g, :, :4] = self.typical_errors[gait] * point.errors / self.typical_errors[point.gait]
+                rows[g, :, :4] = errors_in_other_gait(point.errors, self.typical_errors[point.gait],
+                                                      self.typical_errors[gait])
             positions = point.cog_x_m + (steps + 1) * self._step_length_m(gait)
             if point.scan is not None:
                 rows[g, :, 4], rows[g, :, 5] = terrain_ahead(point.scan, positions)
