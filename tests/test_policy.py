@@ -54,6 +54,50 @@ def test_each_gait_sees_the_step_where_its_own_steps_would_meet_it(step_scan):
         assert row[far & (ahead_m < 2.0), 5].max() < 0.015, gait
 
 
+def test_a_gait_not_in_use_reads_the_terrain_from_where_a_change_would_leave_the_cog(step_scan):
+    offsets = {"biped": 0.0, "quadruped": 0.25}  # a change to the crawl moves the COG 0.25 m forward
+    for gait, other, shift_m in (("biped", "quadruped", 0.25), ("quadruped", "biped", -0.25)):
+        shifted = LocomotionPolicy(FallingRiskForecast(paper_model()), STEP_LENGTHS_M, initial_gait=gait,
+                                   transition_cog_m=offsets)
+        plain = LocomotionPolicy(FallingRiskForecast(paper_model()), STEP_LENGTHS_M, initial_gait=gait)
+        at = point(step_scan, cog_x_m=0.3, gait=gait)
+        rows, plain_rows = shifted.horizon_measurements(at), plain.horizon_measurements(at)
+        g, o = shifted.layer.gaits.index(gait), shifted.layer.gaits.index(other)
+        np.testing.assert_array_equal(rows[g], plain_rows[g])  # the gait in use: from the COG now
+        lands_m = 0.3 + shift_m + (np.arange(17) + 1) * STEP_LENGTHS_M[other](shifted.layer.basis_speed_mps[other])
+        near_edge = np.abs(lands_m[:, None] - np.array([0.6, 0.9])).min(axis=1) < 0.04
+        far = np.abs(lands_m[:, None] - np.array([0.6, 0.9])).min(axis=1) > 0.12
+        assert rows[o, near_edge, 5].min() > 0.03, gait  # x6 reads the 50 mm edges where they are
+        assert rows[o, far & (lands_m < 2.0), 5].max() < 0.015, gait
+
+
+def test_the_transition_offsets_must_name_every_gait_with_a_finite_distance():
+    with pytest.raises(ValueError, match="transition_cog_m: no distance for gait"):
+        LocomotionPolicy(FallingRiskForecast(paper_model()), STEP_LENGTHS_M, transition_cog_m={"biped": 0.0})
+    with pytest.raises(ValueError, match="transition_cog_m: a finite distance"):
+        LocomotionPolicy(FallingRiskForecast(paper_model()), STEP_LENGTHS_M,
+                         transition_cog_m={"biped": 0.0, "quadruped": float("nan")})
+
+
+def test_a_change_of_gait_is_offered_only_where_the_scan_shows_its_ground_level(step_scan):
+    level = LocomotionPolicy(FallingRiskForecast(paper_model()), STEP_LENGTHS_M, commitment_m=0.5)
+    assert level.change_fits(point(scan_of([Flat(4.0)])))
+    assert not level.change_fits(point(step_scan, cog_x_m=0.2))  # the riser at 0.6 m, 0.4 m ahead
+    assert level.change_fits(point(scan_of([Flat(1.2), Steps((0.05, -0.05), (0.3, 0.3)), Flat(3.0)]), 0.6))
+    assert not level.change_fits(point(None))  # nothing seen yet
+    assert policy().change_fits(point(None))  # without a commitment: anywhere, the paper's case
+    risk, _ = level.risk(point(step_scan, cog_x_m=0.2))
+    assert (risk[1] == 1.0).all() and (risk[0] < 1.0).all()  # the quadruped is not offered, the biped goes on
+    assert level.decide(point(step_scan, cog_x_m=0.2, errors=ERRORS * 3)).gait == "biped"
+    assert policy().decide(point(step_scan, cog_x_m=0.2, errors=ERRORS * 3)).gait == "quadruped"  # the paper's
+
+
+def test_the_closed_loop_forecasts_a_gait_not_in_use_from_its_transition_pose():
+    offsets = locomotion_policy(paper_model()).transition_cog_m
+    assert offsets["biped"] == pytest.approx(0.0, abs=0.01)  # standing: the COG over the soles
+    assert 0.15 < offsets["quadruped"] < 0.35  # the crawl stance: about halfway to the hands, 0.45 m ahead
+
+
 def test_the_step_ahead_raises_the_bipeds_risk_there_and_lowers_its_reward(step_scan):
     flat, step = policy(), policy()
     risk_flat = flat.forecast(flat.horizon_measurements(point(scan_of([Flat(4.0)]))))

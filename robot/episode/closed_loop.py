@@ -19,7 +19,7 @@ from falling_risk.bundled import HANDSET_MODEL
 from falling_risk.model import STEP
 from robot.episode.policy import LocomotionPolicy
 from robot.episode.runner import Episode, EpisodeConfig, run_episode
-from robot.gait.switcher import WALKERS, check_gait
+from robot.gait.switcher import WALKERS, check_gait, transition_cog_ahead_m
 from robot.gait.transition import TRANSITION_GROUND_M
 from robot.locomotion.forecast import FallingRiskForecast
 from robot.locomotion.parameters import LocomotionParameters
@@ -58,8 +58,11 @@ def locomotion_policy(model: FallingRiskModel, strategy: str = "both", params: L
     """The closed loop on ``model``: the locomotion layer deciding on its Falling Risk at every decision point.
 
     A model of the risk of one step (``fall_horizon="step"``) is read as its committed risk over
-    :data:`~robot.gait.transition.TRANSITION_GROUND_M`; a model's typical readings give the x1..x4 of a gait
-    not in use, and its stability demand replaces Table I's D (:func:`course_parameters`).
+    :data:`~robot.gait.transition.TRANSITION_GROUND_M`, and a change of gait is offered only where that
+    ground reads level (:meth:`~robot.episode.policy.LocomotionPolicy.change_fits`); a model's typical readings give the x1..x4 of a gait
+    not in use, and its stability demand replaces Table I's D (:func:`course_parameters`). A gait not in use
+    is forecast from where a change into it would leave the COG
+    (:func:`~robot.gait.switcher.transition_cog_ahead_m`).
 
     Parameters
     ----------
@@ -89,8 +92,9 @@ def locomotion_policy(model: FallingRiskModel, strategy: str = "both", params: L
     commitment_m = TRANSITION_GROUND_M if model.fall_horizon == STEP else None
     typical = model.typical_readings
     typical_errors = None if typical is None else {gait: typical[gait][:4] for gait in model.gaits}
+    transition_cog_m = {gait: transition_cog_ahead_m(gait) for gait in model.gaits}
     return LocomotionPolicy(FallingRiskForecast(model), lengths, params, initial_gait, selection, speed, commitment_m,
-                            typical_errors)
+                            typical_errors, transition_cog_m)
 
 
 def run_course(course: str = "paper_experiment", model: FallingRiskModel | None = None, strategy: str = "both",

@@ -27,7 +27,7 @@ from robot.episode.measurements import MEASUREMENTS
 from robot.locomotion.forecast import committed_risk, window_steps
 from robot.locomotion.layer import LocomotionLayer
 from robot.locomotion.parameters import LocomotionParameters
-from robot.sim.laser import Scan, terrain_ahead
+from robot.sim.laser import Scan, step_edges_x_m, terrain_ahead
 
 
 @dataclass(frozen=True)
@@ -140,19 +140,26 @@ class LocomotionPolicy:
         For a forecast of the risk of one step: the level ground [m] a change of gait covers
         (:data:`robot.gait.transition.TRANSITION_GROUND_M`). The layer then decides on
         :func:`~robot.locomotion.forecast.committed_risk`, the risk over the steps of gait a within that
-        distance from step n, forecast as far beyond the horizon as it needs. None (the default): on the
-        forecast as it is, the paper's case.
+        distance from step n, forecast as far beyond the horizon as it needs, and is offered no other gait
+        where that ground ahead of the COG does not read level (:meth:`change_fits`). None (the default): on
+        the forecast as it is, and a change anywhere, the paper's case.
     typical_errors : mapping of str to sequence of float, optional
         Per gait, the x1..x4 it usually reads, all positive (a learned model's
         :attr:`~falling_risk.FallingRiskModel.typical_readings`): a gait not in use is forecast on them, scaled
         as the gait in use reads against its own. None (the default): on the errors it last had in use (see
         :meth:`horizon_measurements`).
+    transition_cog_m : mapping of str to float, optional
+        Per gait, how far ahead of the soles' middle the COG stands [m] when a change of gait has entered it
+        (:func:`robot.gait.switcher.transition_cog_ahead_m`). A change keeps the soles where they are, so a gait
+        not in use is forecast from the COG now moved by its value less that of the gait in use. None (the
+        default): from the COG now.
     """
 
     def __init__(self, forecast, step_length_m: dict[str, Callable[[float], float]],
                  params: LocomotionParameters | None = None,
                  initial_gait: str = "biped", gait_selection: bool = True, speed_adjustment: bool = True,
-                 commitment_m: float | None = None, typical_errors: Mapping[str, Sequence[float]] | None = None):
+                 commitment_m: float | None = None, typical_errors: Mapping[str, Sequence[float]] | None = None,
+                 transition_cog_m: Mapping[str, float] | None = None):
         self.params = params or LocomotionParameters()
         self.layer = LocomotionLayer(self.params, initial_gait, gait_selection, speed_adjustment)
         if tuple(forecast.gaits) != self.layer.gaits:
@@ -163,6 +170,8 @@ class LocomotionPolicy:
         if commitment_m is not None and not (np.isfinite(commitment_m) and commitment_m > 0):
             raise ValueError(f"commitment_m: a positive distance [m] or None, got {commitment_m!r}")
         self.typical_errors = None if typical_errors is None else _checked_errors(typical_errors, self.layer.gaits)
+        self.transition_cog_m = (dict.fromkeys(self.layer.gaits, 0.0) if transition_cog_m is None
+                                 else _checked_offsets(transition_cog_m, self.layer.gaits))
         self.forecast = forecast
         self.step_length_m = dict(step_length_m)
         self.commitment_m = commitment_m
@@ -179,7 +188,13 @@ class LocomotionPolicy:
 
         Ahead of the robot, gait a advances by its step length at its speed
         (v_n for the gait in use, v_b for the others) per step; step n reads
-        the terrain where it lands, n + 1 step lengths ahead. The errors
+        the terrain where it lands, n + 1 step lengths ahead of where the
+        COG stands in gait a: where it is now for the gait in use, where a
+        change of gait would leave it for the others (:attr:`transition_cog_m`).
+        Read from the COG now, the biped looked safe on the flat ground ahead
+        of the crawl while a change back would stand it 0.13-0.24 m further
+        back, on the cushions just crossed: the robot changed gait back and
+        forth, 2-10 times on the paper's course. The errors
         x1..x4 cannot be predicted, so every step keeps the current ones. A
         gait not in use has no errors of its own now. With
         :attr:`typical_errors` it takes its typical errors, each scaled by the
@@ -220,7 +235,8 @@ class LocomotionPolicy:
             else:
                 rows[g, :, :4] = errors_in_other_gait(point.errors, self.typical_errors[point.gait],
                                                       self.typical_errors[gait])
-            positions = point.cog_x_m + (steps + 1) * self._step_length_m(gait)
+            start_m = point.cog_x_m + self.transition_cog_m[gait] - self.transition_cog_m[point.gait]
+            positions = start_m + (steps + 1) * self._step_length_m(gait)
             if point.scan is not None:
                 rows[g, :, 4], rows[g, :, 5] = terrain_ahead(point.scan, positions)
         return rows
@@ -256,7 +272,35 @@ class LocomotionPolicy:
         risk = self.forecast(measurements)
         if self.commitment_m is not None:
             risk = committed_risk(risk, windows, len(self._steps))
+        if not self.change_fits(point):
+            risk[np.array(self.layer.gaits) != point.gait] = 1.0
         return risk, measurements[:, :len(self._steps)]
+
+    def change_fits(self, point: DecisionPoint) -> bool:
+        """True when a change of gait may begin here: the :attr:`commitment_m` ahead of the COG reads level.
+
+        Level: the scan reaches that far and shows no step edge on the way (:func:`step_edges_x_m`: a rise
+        of 20 mm or more, which the cushions and the laser's quantisation stay under). Always True without
+        :attr:`commitment_m`. The transition is statically balanced on level ground only: begun with a step
+        ahead, a shank struck the platform and the hands came down on it. Where a change does not fit, the
+        other gaits' risk reads 1.
+
+        Parameters
+        ----------
+        point : DecisionPoint
+
+        Returns
+        -------
+        bool
+        """
+        if self.commitment_m is None:
+            return True
+        if point.scan is None:
+            return False
+        end_m = point.cog_x_m + self.commitment_m
+        edges_m = step_edges_x_m(point.scan)
+        seen = point.scan.hits_m.shape[0] > 0 and point.scan.hits_m[:, 0].max() >= end_m
+        return bool(seen and not np.any((edges_m >= point.cog_x_m) & (edges_m <= end_m)))
 
     def _step_length_m(self, gait: str) -> float:
         """How far [m] gait a advances per step at its speed: v_n for the gait in use, v_b for the others."""
@@ -296,6 +340,17 @@ class LocomotionPolicy:
             **{f"basis_speed_{g}_mps": v for g, v in self.layer.basis_speed_mps.items()},
         }
         return Decision(selection.gait, self.layer.speed_mps, details)
+
+
+def _checked_offsets(offsets: Mapping[str, float], gaits: tuple[str, ...]) -> dict[str, float]:
+    """``offsets`` as one finite distance [m] per gait, or a ValueError naming what is wrong."""
+    missing = set(gaits) - set(offsets)
+    if missing:
+        raise ValueError(f"transition_cog_m: no distance for gait(s) {sorted(missing)}")
+    bad = {gait: offsets[gait] for gait in gaits if not np.isfinite(offsets[gait])}
+    if bad:
+        raise ValueError(f"transition_cog_m: a finite distance [m] per gait, not {bad}")
+    return {gait: float(offsets[gait]) for gait in gaits}
 
 
 def _checked_errors(errors: Mapping[str, Sequence[float]], gaits: tuple[str, ...]) -> dict[str, np.ndarray]:

@@ -20,11 +20,16 @@ Modes: ``"walking"``, ``"stopping"`` (the walker finishes its last step),
 
 from __future__ import annotations
 
+from functools import cache
+
+import numpy as np
+
 from robot.gait.biped import BipedWalker
-from robot.gait.crawl import SPLAYED_STANCE, CrawlStance, CrawlWalker
+from robot.gait.crawl import SPLAYED_STANCE, CrawlStance, CrawlWalker, stance_positions
 from robot.gait.lipm import LipmWalkPlanner
 from robot.gait.transition import Transition
-from robot.sim.body import Robot
+from robot.sim.body import SIDES, Robot, build_robot
+from robot.sim.sensors import BOTTOM_Z_M
 
 WALKERS = {"biped": BipedWalker, "quadruped": CrawlWalker}
 #: The highest speed [m/s] each gait's walker takes (the biped with its default plan).
@@ -58,6 +63,43 @@ def check_gait(gait: str, error: type[Exception] = ValueError) -> str:
     if gait not in WALKERS:
         raise error(f"gait: expected one of {sorted(WALKERS)}, got {gait!r}")
     return gait
+
+
+@cache
+def transition_cog_ahead_m(gait: str) -> float:
+    """How far ahead of the soles' middle the COG stands [m] in the pose a change of gait enters ``gait`` in.
+
+    A transition keeps the soles where they are, so a change from gait a to
+    gait b moves the COG along the heading by
+    ``transition_cog_ahead_m(b) - transition_cog_ahead_m(a)``: forward from
+    the biped into the crawl stance, as far back the other way (the body
+    model standing in each pose; on the paper's course the COG of the next
+    decision point moved 0.23-0.33 m forward and 0.13-0.24 m back).
+
+    Parameters
+    ----------
+    gait : str
+        A key of :data:`WALKERS`.
+
+    Returns
+    -------
+    float
+        The COG's distance ahead of the soles' middle [m].
+
+    Examples
+    --------
+    >>> round(transition_cog_ahead_m("biped"), 3), round(transition_cog_ahead_m("quadruped"), 3)
+    (0.0, 0.245)
+    """
+    body = build_robot()
+    if check_gait(gait) == "quadruped":
+        positions = stance_positions(body, TRANSITION_STANCE)
+    else:
+        positions = BipedWalker(body).initial_positions()
+    body.skeleton.setPositions(positions)
+    soles_x_m = np.mean([body.soles[side].getTransform().multiply([0.0, 0.0, BOTTOM_Z_M["sole"]])[0]
+                         for side in SIDES])
+    return float(body.skeleton.getCOM()[0] - soles_x_m)
 
 
 class GaitSwitcher:
