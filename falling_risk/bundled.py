@@ -6,11 +6,14 @@ copy; a wheel installs the same folder as the package ``falling_risk.data``.
 either case, so nothing depends on where the code was installed.
 
 ``DEFAULT_MODEL`` (``data/models/learned``) was learned from falls in the
-DART simulation: its S(a) is the probability of a fall within 5 s.
-``falling-risk train default --out data/models/learned --workers 2``
-makes it again (about an hour on 2 cores; the episodes go to
-``data/models/learned/episodes``, which git ignores); its evaluation
-report, calibration curves and campaign config lie beside it.
+DART simulation: its S(a) is the probability of a fall during the next time
+step k of gait a (``fall_horizon == "step"``), what the locomotion layer's
+reward sums over its horizon, and it carries its typical readings and its
+stability demand D. ``falling-risk train default --out data/models/learned
+--workers 2`` makes it again (about five hours on 2 cores, nearly all of it
+the campaign; the episodes go to ``data/models/learned/episodes``, which git
+ignores); its evaluation report, calibration curves and campaign config lie
+beside it.
 ``HANDSET_MODEL`` is the paper's Fig. 4 with the hand-set CPTs of
 :func:`falling_risk.paper_model`, kept for comparison.
 

@@ -197,7 +197,8 @@ def plot(model: FallingRiskModel, time_s: np.ndarray, x: np.ndarray, s: np.ndarr
     axes[1].set_ylim(0, 1)
     if model.fall_horizon == STEP:  # the risk of one step: small, and its rise is a factor, not a distance
         axes[2].set_yscale("log")
-        axes[2].set_ylim(1e-3, 1)
+        lowest = np.nanmin(np.where(s > 0, s, np.nan), initial=1e-3)  # the crawl's can be 1e-5 a step
+        axes[2].set_ylim(min(1e-3, 10 ** np.floor(np.log10(lowest))), 1)
     else:
         axes[2].set_ylim(0, 1)
     fig.tight_layout()

@@ -83,7 +83,7 @@ def _parameters(args: argparse.Namespace) -> LocomotionParameters | None:
 def _add_course_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--course", default="paper_experiment", help=_course_help())
     parser.add_argument("--model", default=None,
-                        help="Falling Risk model, its path without suffix (default: the bundled hand-set paper model)")
+                        help="Falling Risk model, its path without suffix (default: the bundled learned model)")
     _add_parameters_argument(parser)
     parser.add_argument("--strategy", default="both", choices=sorted(STRATEGIES),
                         help="gait selection and speed adjustment (both), one of them, or neither (fixed)")

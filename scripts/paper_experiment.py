@@ -33,9 +33,10 @@ import numpy as np
 import pandas as pd
 
 from falling_risk import load_model
+from falling_risk.bundled import HANDSET_MODEL
 from falling_risk.cli import Command, UsageError, markdown_table, positive_float, positive_int, run_standalone
 from falling_risk.progress import progress
-from robot.episode.closed_loop import COURSE_MODEL, run_course
+from robot.episode.closed_loop import run_course
 from robot.episode.plots import plot_fig10
 from robot.locomotion.parameters import LocomotionParameters
 from robot.sim.course import load_course
@@ -72,10 +73,10 @@ def gaits_over(log: pd.DataFrame, spans) -> str:
 def course_run(job) -> dict:
     """One closed-loop run of the course; its summary and what the robot did where."""
     course_name, case, seed, out = job
-    episode = run_course(course_name, strategy=CASES[case], seed=seed)
+    episode = run_course(course_name, load_model(HANDSET_MODEL), CASES[case], seed=seed)
     course, log = load_course(course_name), episode.log
     if seed == out["first_seed"]:
-        plot_fig10(episode, load_model(COURSE_MODEL), Path(out["dir"]) / f"fig10_case_{case}.png")
+        plot_fig10(episode, load_model(HANDSET_MODEL), Path(out["dir"]) / f"fig10_case_{case}.png")
     s = episode.summary
     return {"case": case, "seed": seed, "outcome": s["outcome"], "time_s": s["time_s"],
             "gait_on_cushions": gaits_over(log, segment_spans_m(course, RoughGround)),
@@ -88,16 +89,17 @@ def fig6_run(job) -> dict:
     """One run on the bumps, of strategy II alone or at a fixed speed; its summary and the mean speed on and off them."""
     seed, out, fixed_speed_mps = job
     if fixed_speed_mps is None:
-        episode, figure = run_course("paper_simulation", strategy="speed", seed=seed), "fig6_paper_simulation.png"
+        episode = run_course("paper_simulation", load_model(HANDSET_MODEL), "speed", seed=seed)
+        figure = "fig6_paper_simulation.png"
     else:
         params = LocomotionParameters(initial_speed_mps={**LocomotionParameters().initial_speed_mps,
                                                          "biped": fixed_speed_mps})
-        episode = run_course("paper_simulation", strategy="fixed", params=params, seed=seed)
+        episode = run_course("paper_simulation", load_model(HANDSET_MODEL), "fixed", params, seed=seed)
         figure = f"fig6_fixed_{fixed_speed_mps:g}_mps.png"
     log = episode.log
     on_bump = within(log["cog_x_m"], segment_spans_m(load_course("paper_simulation"), Bumps))
     if seed == out["first_seed"]:
-        plot_fig10(episode, load_model(COURSE_MODEL), Path(out["dir"]) / figure)
+        plot_fig10(episode, load_model(HANDSET_MODEL), Path(out["dir"]) / figure)
     s = episode.summary
     return {"seed": seed, "outcome": s["outcome"], "time_s": s["time_s"],
             "speed_on_flat_mps": round(float(log.loc[~on_bump, "speed_cmd_mps"].mean()), 4),

@@ -17,12 +17,14 @@ COLUMNS = GaitLimits.paper().columns
 
 def test_default_model_is_learned_from_the_bundled_default_campaign_with_its_report():
     model, folder = default_model(), DEFAULT_MODEL.parent
-    assert model.cpt_source.startswith("learned from campaign 'default': Z = a fall within")
+    assert model.cpt_source == "learned from campaign 'default': Z = a fall during the time step k"
+    assert model.fall_horizon == "step"  # the risk of one step, as the layer's reward sums it
+    assert 0.0 < model.stability_demand < 0.5 and set(model.typical_readings) == set(model.gaits)
     assert CampaignConfig.from_toml(folder / "campaign.toml").values == load_campaign_config("default").values
     assert model.limits == paper_model().limits and model.gaits == paper_model().gaits
     report = (folder / "report.md").read_text()
-    pictures = re.findall(r"\]\((calibration_H[0-9.]+\.png)\)", report)
-    assert pictures
+    pictures = re.findall(r"\]\((calibration_(?:step|H[0-9.]+)\.png)\)", report)
+    assert "calibration_step.png" in pictures
     for picture in pictures:
         assert (folder / picture).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "learned network" in report and "hand-set" in report

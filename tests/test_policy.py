@@ -85,6 +85,10 @@ def test_a_change_of_gait_is_offered_only_where_the_scan_shows_its_ground_level(
     assert not level.change_fits(point(step_scan, cog_x_m=0.2))  # the riser at 0.6 m, 0.4 m ahead
     assert level.change_fits(point(scan_of([Flat(1.2), Steps((0.05, -0.05), (0.3, 0.3)), Flat(3.0)]), 0.6))
     assert not level.change_fits(point(None))  # nothing seen yet
+    crawl = LocomotionPolicy(FallingRiskForecast(paper_model()), STEP_LENGTHS_M, initial_gait="quadruped",
+                             commitment_m=0.5, transition_cog_m={"biped": 0.0, "quadruped": 0.25})
+    past_the_platform = point(step_scan, cog_x_m=1.0, gait="quadruped")  # its edge down at 0.9 m, under the crawl
+    assert not crawl.change_fits(past_the_platform) and level.change_fits(past_the_platform)
     assert policy().change_fits(point(None))  # without a commitment: anywhere, the paper's case
     risk, _ = level.risk(point(step_scan, cog_x_m=0.2))
     assert (risk[1] == 1.0).all() and (risk[0] < 1.0).all()  # the quadruped is not offered, the biped goes on

@@ -15,7 +15,7 @@ number of falls (the figure: :func:`robot.episode.plots.plot_fig10`).
 from __future__ import annotations
 
 from falling_risk import FallingRiskModel, load_model
-from falling_risk.bundled import HANDSET_MODEL
+from falling_risk.bundled import DEFAULT_MODEL
 from falling_risk.model import STEP
 from robot.episode.policy import LocomotionPolicy
 from robot.episode.runner import Episode, EpisodeConfig, run_episode
@@ -24,9 +24,9 @@ from robot.gait.transition import TRANSITION_GROUND_M
 from robot.locomotion.forecast import FallingRiskForecast
 from robot.locomotion.parameters import LocomotionParameters
 
-#: The course runs' default model: the hand-set one. With Table I's D = 1/2, the learned default model's
-#: calibrated risk crosses D less than a second before a fall on the cushions (docs/closed_loop.md).
-COURSE_MODEL = HANDSET_MODEL
+#: The course runs' default model: the bundled learned one, a risk of one step with its own stability demand.
+#: On the paper's course it fell in 1 of 10 seeds where the hand-set model fell in 7 (docs/closed_loop.md).
+COURSE_MODEL = DEFAULT_MODEL
 
 #: --strategy -> (gait selection, speed adjustment); "fixed" runs neither.
 STRATEGIES = {"both": (True, True), "selection": (True, False), "speed": (False, True), "fixed": (False, False)}
@@ -59,10 +59,10 @@ def locomotion_policy(model: FallingRiskModel, strategy: str = "both", params: L
 
     A model of the risk of one step (``fall_horizon="step"``) is read as its committed risk over
     :data:`~robot.gait.transition.TRANSITION_GROUND_M`, and a change of gait is offered only where that
-    ground reads level (:meth:`~robot.episode.policy.LocomotionPolicy.change_fits`); a model's typical readings give the x1..x4 of a gait
-    not in use, and its stability demand replaces Table I's D (:func:`course_parameters`). A gait not in use
-    is forecast from where a change into it would leave the COG
-    (:func:`~robot.gait.switcher.transition_cog_ahead_m`).
+    ground reads level (:meth:`~robot.episode.policy.LocomotionPolicy.change_fits`); a model's typical
+    readings give the x1..x4 of a gait not in use, and its stability demand replaces Table I's D
+    (:func:`course_parameters`). A gait not in use is forecast from where a change into it would leave the
+    COG (:func:`~robot.gait.switcher.transition_cog_ahead_m`).
 
     Parameters
     ----------
@@ -107,7 +107,7 @@ def run_course(course: str = "paper_experiment", model: FallingRiskModel | None 
     course : str or Course
         A bundled course's name, a course TOML path, or a :class:`~robot.sim.course.Course`.
     model : FallingRiskModel, optional
-        The Falling Risk the layer decides on; the hand-set paper model (``COURSE_MODEL``) by default.
+        The Falling Risk the layer decides on; the bundled learned model (``COURSE_MODEL``) by default.
     strategy : str
         A key of :data:`STRATEGIES`.
     params : LocomotionParameters, optional

@@ -277,13 +277,16 @@ class LocomotionPolicy:
         return risk, measurements[:, :len(self._steps)]
 
     def change_fits(self, point: DecisionPoint) -> bool:
-        """True when a change of gait may begin here: the :attr:`commitment_m` ahead of the COG reads level.
+        """True when a change of gait may begin here: its ground reads level.
 
-        Level: the scan reaches that far and shows no step edge on the way (:func:`step_edges_x_m`: a rise
-        of 20 mm or more, which the cushions and the laser's quantisation stay under). Always True without
-        :attr:`commitment_m`. The transition is statically balanced on level ground only: begun with a step
-        ahead, a shank struck the platform and the hands came down on it. Where a change does not fit, the
-        other gaits' risk reads 1.
+        Its ground runs from the soles, :attr:`transition_cog_m` of the gait in use behind the COG (the
+        crawl's soles are back in the transition stance before it stops), to :attr:`commitment_m` ahead of
+        the COG. Level: the scan reaches that far and shows no step edge on the way
+        (:func:`step_edges_x_m`: a rise of 20 mm or more, which the cushions and the laser's quantisation
+        stay under). Always True without :attr:`commitment_m`. The transition is statically
+        balanced on level ground only: begun with a step ahead, a shank struck the platform and the hands
+        came down on it; begun by the crawl just past a step down, it stood the biped on the platform above
+        it. Where a change does not fit, the other gaits' risk reads 1.
 
         Parameters
         ----------
@@ -297,10 +300,10 @@ class LocomotionPolicy:
             return True
         if point.scan is None:
             return False
-        end_m = point.cog_x_m + self.commitment_m
+        soles_m, end_m = point.cog_x_m - self.transition_cog_m[point.gait], point.cog_x_m + self.commitment_m
         edges_m = step_edges_x_m(point.scan)
         seen = point.scan.hits_m.shape[0] > 0 and point.scan.hits_m[:, 0].max() >= end_m
-        return bool(seen and not np.any((edges_m >= point.cog_x_m) & (edges_m <= end_m)))
+        return bool(seen and not np.any((edges_m >= soles_m) & (edges_m <= end_m)))
 
     def _step_length_m(self, gait: str) -> float:
         """How far [m] gait a advances per step at its speed: v_n for the gait in use, v_b for the others."""

@@ -91,15 +91,15 @@ def transition_cog_ahead_m(gait: str) -> float:
     >>> round(transition_cog_ahead_m("biped"), 3), round(transition_cog_ahead_m("quadruped"), 3)
     (0.0, 0.245)
     """
-    body = build_robot()
+    model = build_robot()  # the nominal body model, posed; never the simulated robot
     if check_gait(gait) == "quadruped":
-        positions = stance_positions(body, TRANSITION_STANCE)
+        positions = stance_positions(model, TRANSITION_STANCE)
     else:
-        positions = BipedWalker(body).initial_positions()
-    body.skeleton.setPositions(positions)
-    soles_x_m = np.mean([body.soles[side].getTransform().multiply([0.0, 0.0, BOTTOM_Z_M["sole"]])[0]
+        positions = BipedWalker(model).initial_positions()
+    model.skeleton.setPositions(positions)
+    soles_x_m = np.mean([model.soles[side].getTransform().multiply([0.0, 0.0, BOTTOM_Z_M["sole"]])[0]
                          for side in SIDES])
-    return float(body.skeleton.getCOM()[0] - soles_x_m)
+    return float(model.skeleton.getCOM()[0] - soles_x_m)
 
 
 class GaitSwitcher:
