@@ -18,9 +18,14 @@ over the cushions and over the steps, where each change of gait began; a
 Fig. 10 per case (the first seed's). Both tables compare the two cases'
 times on the seeds both finish.
 
+``models``: ``paper_experiment`` under strategies I and II (case B), the
+bundled learned model against the hand-set one (each with its own stability
+demand), on the same seeds: the same per-run table, and per model the falls,
+the goals and the mean time on the seeds every model finishes.
+
 Run ``python scripts/paper_experiment.py cases --out out/paper_experiment``
 (``--help`` for the options; 10 seeds per case take about 35 min on 2
-cores) or ``... fig6``; each prints markdown tables and, as its last line, JSON.
+cores) or ``... fig6`` or ``... models``; each prints markdown tables and, as its last line, JSON.
 """
 
 import argparse
@@ -33,7 +38,7 @@ import numpy as np
 import pandas as pd
 
 from falling_risk import load_model
-from falling_risk.bundled import HANDSET_MODEL
+from falling_risk.bundled import DEFAULT_MODEL, HANDSET_MODEL
 from falling_risk.cli import Command, UsageError, markdown_table, positive_float, positive_int, run_standalone
 from falling_risk.progress import progress
 from robot.episode.closed_loop import run_course
@@ -43,6 +48,7 @@ from robot.sim.course import load_course
 from robot.sim.terrain import Bumps, RoughGround, Steps
 
 CASES = {"A": "selection", "B": "both"}  #: the paper's case -> run_course's strategy
+MODELS = {"learned": DEFAULT_MODEL, "hand-set": HANDSET_MODEL}  #: the models the ``models`` experiment compares
 
 
 def segment_spans_m(course, kind) -> list[tuple[float, float]]:
@@ -71,14 +77,19 @@ def gaits_over(log: pd.DataFrame, spans) -> str:
 
 
 def course_run(job) -> dict:
-    """One closed-loop run of the course; its summary and what the robot did where."""
-    course_name, case, seed, out = job
-    episode = run_course(course_name, load_model(HANDSET_MODEL), CASES[case], seed=seed)
+    """One closed-loop run of the course; its summary and what the robot did where.
+
+    ``job`` is (course, case, model name, seed, duration [s], out): case A or B of the hand-set model, or
+    case B of a model of :data:`MODELS` (case ``"model"``).
+    """
+    course_name, case, model_name, seed, duration_s, out = job
+    model = load_model(MODELS[model_name])
+    episode = run_course(course_name, model, CASES.get(case, "both"), seed=seed, duration_s=duration_s)
     course, log = load_course(course_name), episode.log
     if seed == out["first_seed"]:
-        plot_fig10(episode, load_model(HANDSET_MODEL), Path(out["dir"]) / f"fig10_case_{case}.png")
+        plot_fig10(episode, model, Path(out["dir"]) / f"fig10_{case}_{model_name}.png")
     s = episode.summary
-    return {"case": case, "seed": seed, "outcome": s["outcome"], "time_s": s["time_s"],
+    return {"case": case, "model": model_name, "seed": seed, "outcome": s["outcome"], "time_s": s["time_s"],
             "gait_on_cushions": gaits_over(log, segment_spans_m(course, RoughGround)),
             "gait_on_steps": gaits_over(log, segment_spans_m(course, Steps)),
             "transitions": " ".join(f"{to}@{x:.2f}m" for to, x in episode.transition_starts_m()),
@@ -107,49 +118,58 @@ def fig6_run(job) -> dict:
             "event_reason": s["event_reason"]}
 
 
-def cases_summary(runs: list[dict]) -> list[dict]:
-    """Per case: falls, goals, the paper's case-B pattern, and the mean time on the seeds both cases finish."""
-    finished = {case: {r["seed"]: r["time_s"] for r in runs if r["case"] == case and r["outcome"] == "goal"}
-                for case in CASES}
-    both = sorted(set(finished["A"]) & set(finished["B"]))
+def runs_summary(runs: list[dict], key: str) -> list[dict]:
+    """Per value of ``key`` (case or model): falls, goals, the paper's case-B pattern, and the mean time on
+    the seeds every value finishes."""
+    values = sorted({r[key] for r in runs}, key=[r[key] for r in runs].index)
+    finished = {value: {r["seed"]: r["time_s"] for r in runs if r[key] == value and r["outcome"] == "goal"}
+                for value in values}
+    common = sorted(set.intersection(*(set(seeds) for seeds in finished.values())))
     summary = []
-    for case in CASES:
-        mine = [r for r in runs if r["case"] == case]
+    for value in values:
+        mine = [r for r in runs if r[key] == value]
         summary.append({
-            "case": case, "runs": len(mine), "falls": sum(r["outcome"] == "fall" for r in mine),
-            "goals": len(finished[case]),
+            key: value, "runs": len(mine), "falls": sum(r["outcome"] == "fall" for r in mine),
+            "goals": len(finished[value]),
             "biped on cushions, quadruped on steps": sum(r["gait_on_cushions"] == "biped"
                                                          and r["gait_on_steps"] == "quadruped" for r in mine),
-            f"mean time on the {len(both)} seeds both finish [s]":
-                round(float(np.mean([finished[case][s] for s in both])), 1) if both else "-"})
+            f"mean time on the {len(common)} seeds all finish [s]":
+                round(float(np.mean([finished[value][s] for s in common])), 1) if common else "-"})
     return summary
 
 
 def _add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("experiment", choices=("cases", "fig6"), help="which of the paper's experiments")
+    parser.add_argument("experiment", choices=("cases", "fig6", "models"),
+                        help="which of the paper's experiments, or the course on the learned and hand-set models")
     parser.add_argument("--seeds", type=positive_int, default=10, help="seeds per case (cases) or in all (fig6)")
     parser.add_argument("--first-seed", type=int, default=0, help="the seeds run from this one up")
     parser.add_argument("--out", default="out/paper_experiment", help="folder for the tables and figures")
+    parser.add_argument("--duration", type=positive_float, default=400.0,
+                        help="cases and models: the longest run [s]")
     parser.add_argument("--workers", type=positive_int, default=2, help="worker processes")
     parser.add_argument("--fixed-speed", type=positive_float, default=None, metavar="V",
                         help="fig6 only: the biped at this fixed speed [m/s] instead of strategy II, for comparison")
 
 
 def _run(args: argparse.Namespace) -> None:
-    if args.experiment == "cases" and args.fixed_speed is not None:
-        raise UsageError("--fixed-speed: for fig6 only; the cases are run by strategies I and II")
+    if args.experiment != "fig6" and args.fixed_speed is not None:
+        raise UsageError("--fixed-speed: for fig6 only; the cases and models are run by strategy I, II or both")
     out = {"dir": str(Path(args.out)), "first_seed": args.first_seed}
     Path(args.out).mkdir(parents=True, exist_ok=True)
     seeds = range(args.first_seed, args.first_seed + args.seeds)
     if args.experiment == "cases":
-        run, jobs = course_run, [("paper_experiment", case, seed, out) for case in CASES for seed in seeds]
+        run, jobs = course_run, [("paper_experiment", case, "hand-set", seed, args.duration, out)
+                                 for case in CASES for seed in seeds]
+    elif args.experiment == "models":
+        run, jobs = course_run, [("paper_experiment", "model", name, seed, args.duration, out)
+                                 for name in MODELS for seed in seeds]
     else:
         run, jobs = fig6_run, [(seed, out, args.fixed_speed) for seed in seeds]
     with ProcessPoolExecutor(args.workers) as pool:
         runs = list(progress(pool.map(run, jobs), total=len(jobs), unit="run", enabled=args.verbosity >= 0))
     tables = [markdown_table(runs)]
-    if args.experiment == "cases":
-        tables.append(markdown_table(cases_summary(runs)))
+    if args.experiment != "fig6":
+        tables.append(markdown_table(runs_summary(runs, "case" if args.experiment == "cases" else "model")))
     text = "\n\n".join(tables)
     name = args.experiment if args.fixed_speed is None else f"fig6_fixed_{args.fixed_speed:g}_mps"
     (Path(args.out) / f"{name}.md").write_text(text + "\n")

@@ -38,8 +38,20 @@ def test_the_cases_are_compared_on_the_seeds_both_finish(script):
 
     runs = [run("A", 0, "goal", 80.0, "quadruped"), run("A", 1, "fall", 20.0, "quadruped"), run("A", 2, "goal", 90.0),
             run("B", 0, "goal", 100.0), run("B", 1, "goal", 300.0), run("B", 2, "fall", 50.0)]
-    a, b = script.cases_summary(runs)
-    time_key = "mean time on the 1 seeds both finish [s]"  # seed 0 only: A fell on 1, B on 2
+    a, b = script.runs_summary(runs, "case")
+    time_key = "mean time on the 1 seeds all finish [s]"  # seed 0 only: A fell on 1, B on 2
     assert (a["falls"], a["goals"], a[time_key]) == (1, 2, 80.0)
     assert (b["falls"], b["goals"], b[time_key]) == (1, 2, 100.0)
     assert a["biped on cushions, quadruped on steps"] == 1 and b["biped on cushions, quadruped on steps"] == 3
+
+
+def test_models_are_compared_on_the_seeds_every_model_finishes(script):
+    runs = [{"model": model, "seed": seed, "outcome": outcome, "time_s": time_s, "gait_on_cushions": "biped",
+             "gait_on_steps": "biped"}
+            for model, seed, outcome, time_s in [("learned", 0, "goal", 60.0), ("learned", 1, "goal", 70.0),
+                                                 ("hand-set", 0, "goal", 90.0), ("hand-set", 1, "goal", 80.0),
+                                                 ("third", 0, "fall", 10.0), ("third", 1, "goal", 50.0)]]
+    summary = script.runs_summary(runs, "model")
+    assert [row["model"] for row in summary] == ["learned", "hand-set", "third"]  # in the order run
+    assert [row["mean time on the 1 seeds all finish [s]"] for row in summary] == [70.0, 80.0, 50.0]
+    assert [row["falls"] for row in summary] == [0, 0, 1]
