@@ -144,6 +144,8 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seeds", type=positive_int, default=10, help="seeds per case (cases) or in all (fig6)")
     parser.add_argument("--first-seed", type=int, default=0, help="the seeds run from this one up")
     parser.add_argument("--out", default="out/paper_experiment", help="folder for the tables and figures")
+    parser.add_argument("--models", nargs="+", choices=list(MODELS), default=list(MODELS),
+                        help="models: which models to run")
     parser.add_argument("--duration", type=positive_float, default=400.0,
                         help="cases and models: the longest run [s]")
     parser.add_argument("--workers", type=positive_int, default=2, help="worker processes")
@@ -162,7 +164,7 @@ def _run(args: argparse.Namespace) -> None:
                                  for case in CASES for seed in seeds]
     elif args.experiment == "models":
         run, jobs = course_run, [("paper_experiment", "model", name, seed, args.duration, out)
-                                 for name in MODELS for seed in seeds]
+                                 for name in args.models for seed in seeds]
     else:
         run, jobs = fig6_run, [(seed, out, args.fixed_speed) for seed in seeds]
     with ProcessPoolExecutor(args.workers) as pool:
