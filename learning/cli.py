@@ -1,4 +1,4 @@
-"""The learning subcommands of ``falling-risk``: ``campaign``, ``train`` and ``online``.
+"""The learning subcommands of ``falling-risk``: ``campaign``, ``train``, ``evaluate`` and ``online``.
 
 Registered in ``pyproject.toml`` under ``falling_risk.commands``; see
 :mod:`falling_risk.cli` for what every command keeps to.
@@ -12,13 +12,16 @@ import signal
 import sys
 import time
 from collections import Counter
+from pathlib import Path
 
-from falling_risk.cli import Command, positive_float, positive_int
+from falling_risk import load_model
+from falling_risk.bundled import DEFAULT_MODEL
+from falling_risk.cli import Command, markdown_table, positive_float, positive_int
 from learning.campaign.conditions import bundled_campaigns
 from learning.campaign.labels import STEP
 from learning.campaign.runner import run_campaign
 from learning.online.runs import START_MODELS, online_runs
-from learning.pipeline import HORIZONS, train
+from learning.pipeline import HORIZONS, evaluate, train
 from robot.episode.closed_loop import STRATEGIES
 
 
@@ -86,6 +89,37 @@ TRAIN = Command(
     description="Runs (or resumes) the campaign into OUT/episodes, labels it for every horizon, learns a "
                 "structure, fits the CPTs, compares with the baselines on held-out episodes and writes "
                 "OUT/model.bifxml and model.json, OUT/report.md with its calibration plots, and OUT/campaign.toml.")
+
+
+def _add_evaluate_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("episodes", help="a campaign's output folder (falling-risk campaign --out): the episodes "
+                                         "to score on")
+    parser.add_argument("--model", default=None, help="the model file (default: the bundled learned model)")
+    parser.add_argument("--trained-on", default=None, metavar="TRAIN_OUT",
+                        help="the falling-risk train --out folder the model came from: the baselines are fitted on "
+                             "the training part of its episodes (default: no baselines but the hand-set model)")
+    parser.add_argument("--horizon", type=_horizon, default=None,
+                        help=f"the label's horizon, {STEP!r} or H [s] (default: the one the model was fitted for)")
+    parser.add_argument("--out", default=None, help="a markdown file for the table (default: print only)")
+
+
+def _run_evaluate(args: argparse.Namespace) -> None:
+    result = evaluate(load_model(args.model or DEFAULT_MODEL), args.episodes, args.trained_on, args.horizon)
+    text = (f"{result['label']}: {result['episodes']} episodes, {result['rows']} rows, falls per gait "
+            f"{result['falls']}\n\n{markdown_table(result['scores'])}\n")
+    if args.out:
+        Path(args.out).write_text(text, encoding="utf-8")
+    print(text)
+    print(json.dumps(result))
+
+
+EVALUATE = Command(
+    "evaluate", "Score a model, and baselines fitted on its training episodes, on another campaign's episodes.",
+    _add_evaluate_arguments, _run_evaluate,
+    description="The episodes are labelled at the horizon the model was fitted for, as train labels them; the "
+                "scores are those of train's report (ROC-AUC, average precision, Brier, log loss, ECE, lead time). "
+                "Use it on a campaign of conditions the training campaign never drew. Prints the table, then one "
+                "line of JSON.")
 
 
 def _forgetting_factor(text: str) -> float:

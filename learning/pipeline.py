@@ -20,6 +20,11 @@ one mapping, name -> fitted estimator, in the order of the report's rows:
 * ``report.md`` and ``calibration_*.png``: the scores of every model on the
   test episodes, per horizon;
 * ``campaign.toml``: the config the model came from.
+
+``falling-risk evaluate EPISODES`` calls :func:`evaluate`: a trained model,
+and the baselines fitted on the training episodes it came from, scored on
+the episodes of another campaign (out of distribution: conditions training
+never drew).
 """
 
 from __future__ import annotations
@@ -225,6 +230,66 @@ def train(config, out_dir, horizons=HORIZONS, workers: int | None = None, split_
     (out / "campaign.toml").write_text(tomli_w.dumps(config.to_dict()), encoding="utf-8")
     (out / "report.md").write_text(_markdown(report), encoding="utf-8")
     return report
+
+
+def evaluate(model: FallingRiskModel, episodes_dir, trained_dir=None, horizon=None, split_seed: int = 0) -> dict:
+    """Score ``model`` on the episodes of another campaign, beside the baselines fitted on its training episodes.
+
+    The rows are labelled at the horizon the model was fitted for, as :func:`train` labels them. With
+    ``trained_dir`` (the output folder of the :func:`train` run that made the model), the baselines of
+    :func:`fit_baselines` are fitted on the training part of its episodes (the same split, by ``split_seed``),
+    so that every learner is scored on conditions none of them saw; without it, the hand-set model is the
+    only other row.
+
+    Parameters
+    ----------
+    model : FallingRiskModel
+        The model to score.
+    episodes_dir : str or os.PathLike
+        A campaign's output directory (:func:`learning.campaign.run_campaign`): the episodes to score on.
+    trained_dir : str or os.PathLike, optional
+        The :func:`train` output folder whose ``episodes/`` the model was trained on.
+    horizon : float or str, optional
+        The label's horizon; the model's ``fall_horizon`` by default.
+    split_seed : int
+        Of :func:`train`'s split of ``trained_dir``'s episodes.
+
+    Returns
+    -------
+    dict
+        ``label``, ``episodes``, ``rows``, ``falls`` (rows with Z = 1, per gait) and ``scores`` (one record
+        per learner, the columns of :func:`learning.evaluation.compare`).
+
+    Raises
+    ------
+    ValueError
+        If the model has no ``fall_horizon`` and none is given.
+    InvalidTrainingDataError
+        If the episodes hold no row with a fall, or none without: nothing to score.
+    """
+    horizon = horizon if horizon is not None else model.fall_horizon
+    if horizon is None:
+        raise ValueError(f"horizon: the model ({model.cpt_source}) records no fall_horizon; give the horizon "
+                         f"its S is the risk of ({STEP!r} or H [s])")
+    hand_set = paper_model()
+    episodes = episodes_of(episodes_dir)
+    rows, fall_times_s = training_table(episodes, hand_set.limits, horizon, unsensed_s=push_starts_s(episodes_dir))
+    if rows["Z"].nunique() != 2:
+        raise InvalidTrainingDataError(f"{episodes_dir}: {label_of(horizon)} is {sorted(rows['Z'].unique().tolist())}"
+                                       " in every row: nothing to score")
+    learners = {"model": FixedModel(model).fit(rows)}  # a fixed model reads nothing of the rows it is fitted on
+    if trained_dir is None:
+        learners["hand-set"] = FixedModel(hand_set).fit(rows)
+    else:
+        trained = episodes_of(Path(trained_dir) / "episodes")
+        split = split_by_episode([e for e, _, _ in trained], seed=split_seed)
+        train_rows, _ = training_table(trained, hand_set.limits, horizon,
+                                       unsensed_s=push_starts_s(Path(trained_dir) / "episodes"))
+        learners.update(fit_baselines(train_rows[train_rows["episode"].map(split) == "train"], hand_set))
+    risks = {name: learner.predict_proba(rows)[:, 1] for name, learner in learners.items()}
+    return {"label": label_of(horizon), "episodes": len(episodes), "rows": len(rows),
+            "falls": rows.groupby("gait")["Z"].sum().astype(int).to_dict(),
+            "scores": compare(risks, rows, fall_times_s).round(4).reset_index().to_dict(orient="records")}
 
 
 def label_of(horizon) -> str:

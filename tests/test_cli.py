@@ -8,7 +8,7 @@ import pytest
 
 from falling_risk.cli import Command, UsageError, build_parser, main, registered_commands, run_standalone
 
-COMMANDS = ("campaign", "course", "demo", "episode", "fig5", "online", "render", "train")
+COMMANDS = ("campaign", "course", "demo", "episode", "evaluate", "fig5", "online", "render", "train")
 
 
 def test_every_command_is_registered_and_listed():
@@ -40,7 +40,8 @@ def test_every_option_has_help_and_shows_its_default(name):
     (["course", "--strategy", "random"], "argument --strategy: invalid choice: 'random'"),
     (["campaign", "nosuch", "--out", "x"], "campaign 'nosuch': no such file and no bundled campaign"),
     (["train", "tiny", "--out", "x", "--workers", "0"], "argument --workers: expected an integer >= 1, got 0"),
-], ids=["model file", "measurements file", "course", "speed", "gait", "strategy", "campaign", "workers"])
+    (["evaluate", "nowhere"], "nowhere/manifest.json: No such file or directory"),
+], ids=["model file", "measurements file", "course", "speed", "gait", "strategy", "campaign", "workers", "episodes"])
 def test_bad_input_is_one_line_naming_it_and_exit_status_2(argv, message, capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     with pytest.raises(SystemExit) as exit_:

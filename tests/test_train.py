@@ -70,3 +70,22 @@ def test_a_campaign_without_falls_is_refused_by_what_it_lacks(tmp_path):
     quiet = load_campaign_config("tiny").updated({"episodes": 2, "duration_s": 0.5})
     with pytest.raises(ValueError, match="must produce falls"):
         train(quiet, tmp_path, horizons=(1.0,), workers=2)
+
+
+def test_evaluate_scores_the_model_and_the_baselines_on_every_row_of_the_episodes(trained):
+    out, report, _ = trained
+    model = load_model(out / "model")
+    with_baselines = pipeline.evaluate(model, out / "episodes", trained_dir=out, horizon=1.0)
+    assert with_baselines["rows"] == sum(report["horizons"]["1 s"]["rows"].values())  # all of them, not a split
+    assert with_baselines["episodes"] == 12 and sum(with_baselines["falls"].values()) > 0
+    names = [row["model"] for row in with_baselines["scores"]]
+    assert names == ["model", "hand-set", "logistic", "boosting", "threshold"]
+    alone = pipeline.evaluate(model, out / "episodes", horizon=1.0)
+    assert [row["model"] for row in alone["scores"]] == ["model", "hand-set"]
+    assert alone["scores"][:2] == with_baselines["scores"][:2]  # a fixed model's scores do not depend on the fit
+
+
+def test_evaluate_needs_the_horizon_of_a_model_that_records_none(trained, model):
+    out, *_ = trained
+    with pytest.raises(ValueError, match="fall_horizon"):
+        pipeline.evaluate(model, out / "episodes")
