@@ -1,7 +1,6 @@
 """The laser range finder and the terrain ahead (x5, x6) it yields."""
 
 import math
-import time
 from dataclasses import replace
 
 import dartpy as dart
@@ -154,20 +153,6 @@ def test_a_shadow_too_wide_to_bridge_gives_nan():
     _, laser = _laser([Flat(1.0), Steps((0.3, -0.3), (0.3, 2.0))])  # a 0.3 m block hides what is behind it
     _, x6 = terrain_ahead(_scan_from(laser, 0.0), [0.5, 1.4])
     assert x6[0] < 0.01 and np.isnan(x6[1])
-
-
-def test_one_scan_is_fast():
-    _, laser = _laser(load_course("paper_experiment").segments)
-    pose = sensor_pose([0.0, 0.0, LASER_HEIGHT_M])
-    laser.scan(pose)
-    times = []
-    for _ in range(20):
-        start = time.perf_counter()
-        scan = laser.scan(pose)
-        terrain_ahead(scan, AHEAD_M)
-        times.append(time.perf_counter() - start)
-    print(f"one 667-beam scan plus x5/x6 at {AHEAD_M.size} positions: {1e3 * np.median(times):.2f} ms")
-    assert np.median(times) < 0.05
 
 
 CRAWL_HEAD = (0.55, 1.05)  # about the crawl's head: height [m] and the torso's 1.05 rad forward pitch

@@ -1,5 +1,7 @@
 """Online learning: streaming counts against a refit, stepwise EM, delayed labels, checkpoints, the model swap."""
 
+import json
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -415,3 +417,5 @@ def test_runs_killed_before_their_checkpoint_resume_with_nothing_lost_or_counted
     assert len(stream) == len(pd.read_parquet(tmp_path / "whole" / "stream.parquet")) == round(kept.n_rows)
     with pytest.raises(InvalidModelError, match="other settings.*forgetting"):
         online_runs("flat", 3, "hand-set", tmp_path / "killed", duration_s=4.0, batch_rows=10, forgetting=0.99)
+    fewer = online_runs("flat", 1, "hand-set", tmp_path / "killed", duration_s=4.0, batch_rows=10)  # runs none
+    assert len(fewer) == 2 and json.loads((tmp_path / "killed" / "summary.json").read_text())["runs"] == 2

@@ -72,7 +72,7 @@ def test_a_gait_not_in_use_reads_the_terrain_from_where_a_change_would_leave_the
 
 
 def test_the_transition_offsets_must_name_every_gait_with_a_finite_distance():
-    with pytest.raises(ValueError, match="transition_cog_m: no distance for gait"):
+    with pytest.raises(ValueError, match=r"transition_cog_m: no value for gait\(s\)"):
         LocomotionPolicy(FallingRiskForecast(paper_model()), STEP_LENGTHS_M, transition_cog_m={"biped": 0.0})
     with pytest.raises(ValueError, match="transition_cog_m: a finite distance"):
         LocomotionPolicy(FallingRiskForecast(paper_model()), STEP_LENGTHS_M,
@@ -90,9 +90,10 @@ def test_a_change_of_gait_is_offered_only_where_the_scan_shows_its_ground_level(
     past_the_platform = point(step_scan, cog_x_m=1.0, gait="quadruped")  # its edge down at 0.9 m, under the crawl
     assert not crawl.change_fits(past_the_platform) and level.change_fits(past_the_platform)
     assert policy().change_fits(point(None))  # without a commitment: anywhere, the paper's case
-    risk, _ = level.risk(point(step_scan, cog_x_m=0.2))
-    assert (risk[1] == 1.0).all() and (risk[0] < 1.0).all()  # the quadruped is not offered, the biped goes on
-    assert level.decide(point(step_scan, cog_x_m=0.2, errors=ERRORS * 3)).gait == "biped"
+    risk, _, fits = level.risk(point(step_scan, cog_x_m=0.2))
+    assert (risk[1] == 1.0).all() and (risk[0] < 1.0).all() and not fits  # no quadruped offered; the biped goes on
+    decision = level.decide(point(step_scan, cog_x_m=0.2, errors=ERRORS * 3))
+    assert decision.gait == "biped" and decision.details["change_fits"] is False  # the log says why
     assert policy().decide(point(step_scan, cog_x_m=0.2, errors=ERRORS * 3)).gait == "quadruped"  # the paper's
 
 
@@ -137,7 +138,7 @@ def test_without_a_scan_the_terrain_ahead_is_the_worst_case():
 def test_a_policy_refuses_a_point_from_another_gait_and_a_missing_period():
     with pytest.raises(ValueError, match="point.gait"):
         policy().decide(point(None, gait="quadruped"))
-    with pytest.raises(ValueError, match="step_length_m: no step length for gait"):
+    with pytest.raises(ValueError, match=r"step_length_m: no value for gait\(s\)"):
         LocomotionPolicy(FallingRiskForecast(paper_model()), {"biped": STEP_LENGTHS_M["biped"]})
 
 
@@ -162,7 +163,7 @@ def test_with_typical_errors_a_gait_not_in_use_is_forecast_on_them_as_far_from_t
     walking = layer_policy.horizon_measurements(point(step_scan, errors=np.array(typical["biped"])))
     np.testing.assert_allclose(walking[1, :, :4], np.broadcast_to(typical["quadruped"], (17, 4)), rtol=1e-15)
     np.testing.assert_array_equal(rows[1, :, 4:], layer_policy.horizon_measurements(point(step_scan))[1, :, 4:])
-    with pytest.raises(ValueError, match=r"typical_errors: no x1..x4 for gait\(s\) \['quadruped'\]"):
+    with pytest.raises(ValueError, match=r"typical_errors: no value for gait\(s\) \['quadruped'\]"):
         LocomotionPolicy(_StepRisk(), STEP_LENGTHS_M, typical_errors={"biped": typical["biped"]})
     for bad in ([0.01, np.nan, 0.01, 0.01], [0.01, 0.0, 0.01, 0.01], [0.01] * 3):
         with pytest.raises(ValueError, match="typical_errors: four positive finite readings"):

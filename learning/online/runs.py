@@ -159,7 +159,8 @@ def online_runs(course: str, runs: int, start: str, out, strategy: str = "both",
 
     Started again on a folder that holds a checkpoint of the same settings, it goes on after the last run
     the checkpoint counted (the other two files are cut back to it): killed at any moment, it loses only
-    the run under way and counts no row twice. A checkpoint of other settings is refused.
+    the run under way and counts no row twice. A checkpoint of other settings is refused. Asked for fewer
+    runs than the checkpoint holds, it runs none and reports all it holds.
 
     Parameters
     ----------
@@ -220,7 +221,8 @@ def online_runs(course: str, runs: int, start: str, out, strategy: str = "both",
     save_model(learner.model, out / "model")
     runs_table = pd.DataFrame(table)
     plot_learning_curve(runs_table, out / "learning_curve.png", f"{course}, start {start}")
-    summary = {"course": course, "start": start, "strategy": strategy, "runs": runs, "first_seed": first_seed,
+    summary = {"course": course, "start": start, "strategy": strategy, "runs": len(runs_table),  # all it holds
+               "first_seed": first_seed,
                "prior_rows": prior_rows, "forgetting": forgetting, "batch_rows": batch_rows,
                "horizon": "the time step k: until the next decision point", "falls": int(runs_table["fell"].sum()),
                "labels": asdict(labels.counts), "prequential": prequential_scores(stream, learner.start.limits)}

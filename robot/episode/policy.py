@@ -164,16 +164,15 @@ class LocomotionPolicy:
         self.layer = LocomotionLayer(self.params, initial_gait, gait_selection, speed_adjustment)
         if tuple(forecast.gaits) != self.layer.gaits:
             raise ValueError(f"forecast: its gaits {forecast.gaits} are not the layer's {self.layer.gaits}")
-        missing = set(self.layer.gaits) - set(step_length_m)
-        if missing:
-            raise ValueError(f"step_length_m: no step length for gait(s) {sorted(missing)}")
+        step_length_m = _per_gait("step_length_m", step_length_m, self.layer.gaits, "a step length (a function "
+                                  "of the speed)", lambda length: length, callable)
         if commitment_m is not None and not (np.isfinite(commitment_m) and commitment_m > 0):
             raise ValueError(f"commitment_m: a positive distance [m] or None, got {commitment_m!r}")
         self.typical_errors = None if typical_errors is None else _checked_errors(typical_errors, self.layer.gaits)
         self.transition_cog_m = (dict.fromkeys(self.layer.gaits, 0.0) if transition_cog_m is None
                                  else _checked_offsets(transition_cog_m, self.layer.gaits))
         self.forecast = forecast
-        self.step_length_m = dict(step_length_m)
+        self.step_length_m = step_length_m
         self.commitment_m = commitment_m
         self._steps = np.arange(self.params.horizon_steps + 1)
         self._last_errors: dict[str, np.ndarray] = {}  # x1..x4 of each gait at its last decision point
@@ -254,7 +253,8 @@ class LocomotionPolicy:
         return [window_steps(self.commitment_m, self._step_length_m(gait)) for gait in self.layer.gaits]
 
     def risk(self, point: DecisionPoint) -> tuple[np.ndarray, np.ndarray]:
-        """The risk the layer decides on (n_gaits, N + 1) and the measurements of its steps n = 0..N.
+        """The risk the layer decides on (n_gaits, N + 1), the measurements of its steps n = 0..N, and whether a
+        change of gait fits here.
 
         Parameters
         ----------
@@ -266,15 +266,18 @@ class LocomotionPolicy:
             The forecast's S(k + n, a), or with :attr:`commitment_m` its committed risk.
         measurements : numpy.ndarray
             :meth:`horizon_measurements` of steps 0..N.
+        fits : bool
+            :meth:`change_fits`: False where the other gaits' risk was set to 1.
         """
         windows = self.commitment_steps()
         measurements = self.horizon_measurements(point, max(windows))
         risk = self.forecast(measurements)
         if self.commitment_m is not None:
             risk = committed_risk(risk, windows, len(self._steps))
-        if not self.change_fits(point):
+        fits = self.change_fits(point)
+        if not fits:
             risk[np.array(self.layer.gaits) != point.gait] = 1.0
-        return risk, measurements[:, :len(self._steps)]
+        return risk, measurements[:, :len(self._steps)], fits
 
     def change_fits(self, point: DecisionPoint) -> bool:
         """True when a change of gait may begin here: its ground reads level.
@@ -322,7 +325,7 @@ class LocomotionPolicy:
         -------
         Decision
             The gait selected and the speed v_n [m/s]; its details hold the readings decided on, the risk now
-            and the peak over the horizon, the reward and the basis speed of every gait.
+            and the peak over the horizon, the reward and the basis speed of every gait, and ``change_fits``.
 
         Raises
         ------
@@ -331,7 +334,7 @@ class LocomotionPolicy:
         """
         if point.gait != self.layer.gait:
             raise ValueError(f"point.gait: the robot is in {point.gait!r} but the layer in {self.layer.gait!r}")
-        risk, measurements = self.risk(point)
+        risk, measurements, fits = self.risk(point)
         self.layer.update(risk)
         selection = self.layer.select()
         now = measurements[self.layer.gaits.index(point.gait), 0]
@@ -341,29 +344,34 @@ class LocomotionPolicy:
             **{f"peak_risk_{g}": float(risk[i].max()) for i, g in enumerate(self.layer.gaits)},
             **{f"reward_{g}": r for g, r in selection.rewards.items()},
             **{f"basis_speed_{g}_mps": v for g, v in self.layer.basis_speed_mps.items()},
+            "change_fits": fits,
         }
         return Decision(selection.gait, self.layer.speed_mps, details)
 
 
+def _per_gait(name: str, values: Mapping, gaits: tuple[str, ...], what: str, convert: Callable,
+              valid: Callable) -> dict:
+    """``values`` as one converted, valid entry per gait, or a ValueError naming ``name`` and what is wrong.
+
+    ``what`` says what one entry is ("a finite distance [m]"); ``valid`` takes a converted entry.
+    """
+    missing = set(gaits) - set(values)
+    if missing:
+        raise ValueError(f"{name}: no value for gait(s) {sorted(missing)}: {what} per gait")
+    table = {gait: convert(values[gait]) for gait in gaits}
+    bad = {gait: values[gait] for gait in gaits if not valid(table[gait])}
+    if bad:
+        raise ValueError(f"{name}: {what} per gait, not {bad}")
+    return table
+
+
 def _checked_offsets(offsets: Mapping[str, float], gaits: tuple[str, ...]) -> dict[str, float]:
     """``offsets`` as one finite distance [m] per gait, or a ValueError naming what is wrong."""
-    missing = set(gaits) - set(offsets)
-    if missing:
-        raise ValueError(f"transition_cog_m: no distance for gait(s) {sorted(missing)}")
-    bad = {gait: offsets[gait] for gait in gaits if not np.isfinite(offsets[gait])}
-    if bad:
-        raise ValueError(f"transition_cog_m: a finite distance [m] per gait, not {bad}")
-    return {gait: float(offsets[gait]) for gait in gaits}
+    return _per_gait("transition_cog_m", offsets, gaits, "a finite distance [m]", float, np.isfinite)
 
 
 def _checked_errors(errors: Mapping[str, Sequence[float]], gaits: tuple[str, ...]) -> dict[str, np.ndarray]:
     """``errors`` as one array of four positive finite x1..x4 per gait, or a ValueError naming what is wrong."""
-    missing = set(gaits) - set(errors)
-    if missing:
-        raise ValueError(f"typical_errors: no x1..x4 for gait(s) {sorted(missing)}")
-    table = {gait: np.asarray(errors[gait], dtype=float) for gait in gaits}
-    bad = [gait for gait, row in table.items() if row.shape != (4,) or not (np.isfinite(row) & (row > 0)).all()]
-    if bad:
-        raise ValueError(f"typical_errors: four positive finite readings x1..x4 per gait, not "
-                         f"{[errors[g] for g in bad]} for {bad}")
-    return table
+    return _per_gait("typical_errors", errors, gaits, "four positive finite readings x1..x4",
+                     lambda row: np.asarray(row, dtype=float),
+                     lambda row: row.shape == (4,) and bool((np.isfinite(row) & (row > 0)).all()))
