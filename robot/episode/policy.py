@@ -252,7 +252,7 @@ class LocomotionPolicy:
             return [0] * len(self.layer.gaits)
         return [window_steps(self.commitment_m, self._step_length_m(gait)) for gait in self.layer.gaits]
 
-    def risk(self, point: DecisionPoint) -> tuple[np.ndarray, np.ndarray]:
+    def risk(self, point: DecisionPoint) -> tuple[np.ndarray, np.ndarray, bool]:
         """The risk the layer decides on (n_gaits, N + 1), the measurements of its steps n = 0..N, and whether a
         change of gait fits here.
 
