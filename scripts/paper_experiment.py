@@ -99,18 +99,19 @@ def course_run(job) -> dict:
 def fig6_run(job) -> dict:
     """One run on the bumps, of strategy II alone or at a fixed speed; its summary and the mean speed on and off them."""
     seed, out, fixed_speed_mps = job
+    model = load_model(HANDSET_MODEL)
     if fixed_speed_mps is None:
-        episode = run_course("paper_simulation", load_model(HANDSET_MODEL), "speed", seed=seed)
+        episode = run_course("paper_simulation", model, "speed", seed=seed)
         figure = "fig6_paper_simulation.png"
     else:
         params = LocomotionParameters(initial_speed_mps={**LocomotionParameters().initial_speed_mps,
                                                          "biped": fixed_speed_mps})
-        episode = run_course("paper_simulation", load_model(HANDSET_MODEL), "fixed", params, seed=seed)
+        episode = run_course("paper_simulation", model, "fixed", params, seed=seed)
         figure = f"fig6_fixed_{fixed_speed_mps:g}_mps.png"
     log = episode.log
     on_bump = within(log["cog_x_m"], segment_spans_m(load_course("paper_simulation"), Bumps))
     if seed == out["first_seed"]:
-        plot_fig10(episode, load_model(HANDSET_MODEL), Path(out["dir"]) / figure)
+        plot_fig10(episode, model, Path(out["dir"]) / figure)
     s = episode.summary
     return {"seed": seed, "outcome": s["outcome"], "time_s": s["time_s"],
             "speed_on_flat_mps": round(float(log.loc[~on_bump, "speed_cmd_mps"].mean()), 4),
