@@ -6,7 +6,8 @@ evaluates S(a) for every gait, treats NaN readings as sensor dropouts (worst
 case, see :meth:`FallingRiskModel.risk_batch`), and writes a plot and a text
 summary. Where the CSV names the gait walked and the model has typical
 readings, a gait not walked is read as the locomotion layer reads it: on its
-typical errors x1..x4 and the row's terrain ahead x5, x6.
+typical errors x1..x4 and the row's terrain ahead x5, x6 (and, for a model
+that reads more, such as the speed x7, on its typical readings of those).
 
 Run ``falling-risk demo --help``.
 """
@@ -20,7 +21,7 @@ import pandas as pd
 
 from falling_risk.bundled import DEFAULT_MODEL, DEMO_MEASUREMENTS
 from falling_risk.errors import InvalidMeasurementError
-from falling_risk.limits import ERROR_READINGS, errors_in_other_gait
+from falling_risk.limits import ERROR_READINGS, PAPER_MEASUREMENTS, errors_in_other_gait
 from falling_risk.model import STEP, FallingRiskModel
 from falling_risk.persistence import load_model
 
@@ -112,8 +113,9 @@ def risk_as_walked(model: FallingRiskModel, x: np.ndarray, walked: np.ndarray | 
         The readings, NaN where missing (read as the worst case).
     walked : ndarray of str or None
         The gait walked in each row (:func:`load_gaits`). A gait not walked takes
-        :func:`~falling_risk.limits.errors_in_other_gait`, as the locomotion layer reads it. None, or a model without
-        typical readings: every gait is read on the row as it is.
+        :func:`~falling_risk.limits.errors_in_other_gait`, as the locomotion layer reads it, and its typical
+        readings of any node after the paper's six (its own speed). None, or a model without typical readings:
+        every gait is read on the row as it is.
 
     Returns
     -------
@@ -128,6 +130,7 @@ def risk_as_walked(model: FallingRiskModel, x: np.ndarray, walked: np.ndarray | 
         other = walked != gait
         rows[other, g, :ERROR_READINGS] = errors_in_other_gait(x[other, :ERROR_READINGS], typical_walked[other],
                                                                typical[gait][:ERROR_READINGS])
+        rows[other, g, len(PAPER_MEASUREMENTS):] = typical[gait][len(PAPER_MEASUREMENTS):]
     gait = np.arange(len(model.gaits))
     return model.risk_batch(rows, on_missing="worst_case")[:, gait, gait]
 

@@ -105,7 +105,7 @@ class SoftEvidenceEM(NetworkEstimator):
             a reading that is NaN or infinite, a gait the model does not
             know, or a Z that is not 0/1 raises
             :class:`~learning.base.InvalidTrainingDataError` naming the
-            column. Either every factor is labelled or none is.
+            column. A factor with a column is labelled, one without is latent.
 
         Returns
         -------
@@ -141,7 +141,7 @@ class SoftEvidenceEM(NetworkEstimator):
         Parameters
         ----------
         rows : pandas.DataFrame
-            As for :meth:`fit`: readings, ``gait``, Z, and every factor or none.
+            As for :meth:`fit`: readings, ``gait``, Z, and any of the factors (the others latent).
 
         Returns
         -------
@@ -186,9 +186,6 @@ class _EStep:
     def encode(self, rows: pd.DataFrame) -> dict:
         x = checked_readings(rows, self.structure.measured)
         labelled = [y for y in self.structure.factors if y in rows.columns]
-        if labelled and len(labelled) != len(self.structure.factors):
-            raise InvalidTrainingDataError(f"rows: label all factors {list(self.structure.factors)} or none; "
-                                           f"got {labelled}")
         codes = encode_rows(rows, {node: self.states[node] for node in ("gait", "Z", *labelled)})
         gait = codes["gait"].astype(np.intp)
         sigma = self.limits.as_array()[gait] / 2  # eq. 3, for each row's gait

@@ -6,8 +6,9 @@ labels its episodes for each horizon (:func:`learning.campaign.labels.training_t
 Z of the time step k, or Z within H seconds), splits them by episode,
 learns a structure within the core's layers on the training episodes
 (:class:`learning.structure.StructureSearch`), fits the CPTs of that
-structure and of the paper's Fig. 4 by EM on labelled factors
-(:func:`fit_networks`), keeps the one with the higher held-out likelihood
+structure (with a latent factor of the commanded speed x7,
+:func:`learning.structure.with_speed_factor`) and of the paper's Fig. 4 by
+EM on labelled factors (:func:`fit_networks`), keeps the one with the higher held-out likelihood
 on the validation episodes, and compares it with the baselines
 (:func:`fit_baselines`) on the test episodes
 (:func:`learning.evaluation.compare`). The learners are compared through
@@ -44,16 +45,16 @@ from falling_risk.model import FallingRiskModel
 from falling_risk.network import node_states
 from falling_risk.progress import progress as progress_bar
 from falling_risk.structure import NetworkStructure
-from learning.base import InvalidTrainingDataError, typical_readings
+from learning.base import InvalidTrainingDataError, most_probable_states, typical_readings
 from learning.baselines import FixedModel, ReadingsClassifier, ThresholdRule
-from learning.campaign import load_logs, load_manifest, run_campaign
+from learning.campaign import limits_with_speed, load_logs, load_manifest, run_campaign
 from learning.campaign.conditions import CampaignConfig, load_campaign_config
 from learning.campaign.labels import STEP, split_by_episode, training_table
 from learning.cpt import CPTEstimator, marginal_pseudo_counts
 from learning.demand import stability_demand
 from learning.em import SoftEvidenceEM
 from learning.evaluation import compare, plot_calibration
-from learning.structure import StructureSearch
+from learning.structure import StructureSearch, with_speed_factor
 
 #: Horizons of the label Z: the time step k, or H [s]. The model written is fitted for the first: the risk of
 #: one step is what the locomotion layer's reward sums (docs/learning.md, "Labels and splits"); a fall within 1 s
@@ -98,9 +99,13 @@ def push_starts_s(out_dir) -> dict:
     return {int(e): tuple(push["start_s"] for push in record["pushes"]) for e, record in conditions.items()}
 
 
-def start_model(structure: NetworkStructure, train: pd.DataFrame, hand_set: FallingRiskModel) -> FallingRiskModel:
+def start_model(structure: NetworkStructure, train: pd.DataFrame, hand_set: FallingRiskModel,
+                limits=None) -> FallingRiskModel:
     """Where EM starts for ``structure``: the hand-set model for Fig. 4's; for another, CPT counts on ``train``
     with every reading read as its most probable state.
+
+    A factor ``train`` does not label (the speed factor) is counted as its first measured parent's most
+    probable state: EM keeps the meaning its start gives a latent factor (:mod:`learning.em`).
 
     Parameters
     ----------
@@ -109,7 +114,9 @@ def start_model(structure: NetworkStructure, train: pd.DataFrame, hand_set: Fall
     train : pandas.DataFrame
         The training table, factors labelled.
     hand_set : FallingRiskModel
-        The hand-set model: the start for its own structure, and the x_max table of every other.
+        The hand-set model: the start for its own structure.
+    limits : GaitLimits, optional
+        The x_max table of every other structure's measured nodes; the hand-set model's by default.
 
     Returns
     -------
@@ -118,10 +125,14 @@ def start_model(structure: NetworkStructure, train: pd.DataFrame, hand_set: Fall
     """
     if structure == hand_set.structure:
         return hand_set
-    return CPTEstimator(structure, hand_set.limits, measured="readings").fit(train).model_
+    limits = limits or hand_set.limits
+    states = most_probable_states(train, limits)
+    latent = {factor: states[next(p for p in structure.parents_of(factor) if p in structure.measured)]
+              for factor in structure.factors if factor not in train.columns}
+    return CPTEstimator(structure, limits, measured="readings").fit(train.assign(**latent)).model_
 
 
-def fit_networks(train: pd.DataFrame, structures: dict, hand_set: FallingRiskModel,
+def fit_networks(train: pd.DataFrame, structures: dict, hand_set: FallingRiskModel, limits=None,
                  max_iterations: int = 50) -> dict[str, SoftEvidenceEM]:
     """Every structure's CPTs fitted by EM on ``train`` (factors labelled), from :func:`start_model`.
 
@@ -135,7 +146,9 @@ def fit_networks(train: pd.DataFrame, structures: dict, hand_set: FallingRiskMod
     structures : dict of str to NetworkStructure
         Name -> structure.
     hand_set : FallingRiskModel
-        The hand-set model: the start for its own structure, and the x_max table of every fit.
+        The hand-set model: the start for its own structure.
+    limits : GaitLimits, optional
+        The x_max table of the other structures (:func:`start_model`).
     max_iterations : int
         Of :class:`~learning.em.SoftEvidenceEM`.
 
@@ -147,13 +160,13 @@ def fit_networks(train: pd.DataFrame, structures: dict, hand_set: FallingRiskMod
     fitted = {}
     for name, structure in structures.items():
         prior = marginal_pseudo_counts(structure, node_states(structure, hand_set.gaits), train)
-        em = SoftEvidenceEM(start_model(structure, train, hand_set), prior="dirichlet", pseudo_counts=prior,
+        em = SoftEvidenceEM(start_model(structure, train, hand_set, limits), prior="dirichlet", pseudo_counts=prior,
                             max_iterations=max_iterations)
         fitted[name] = em.fit(train)
     return fitted
 
 
-def fit_baselines(train: pd.DataFrame, hand_set: FallingRiskModel) -> dict:
+def fit_baselines(train: pd.DataFrame, hand_set: FallingRiskModel, limits=None) -> dict:
     """The baselines of the report (:mod:`learning.baselines`), fitted on ``train``, in the order of its rows.
 
     Parameters
@@ -161,19 +174,22 @@ def fit_baselines(train: pd.DataFrame, hand_set: FallingRiskModel) -> dict:
     train : pandas.DataFrame
         The training table.
     hand_set : FallingRiskModel
-        The ``hand-set`` baseline itself, and the measured nodes, gaits and x_max of the others.
+        The ``hand-set`` baseline itself, and the sensed readings (x1..x6) of the threshold rule.
+    limits : GaitLimits, optional
+        The readings of the classifiers, those the learned network takes (x1..x7); the hand-set model's
+        by default.
 
     Returns
     -------
     dict of str to estimator
         ``hand-set``, ``logistic``, ``boosting``, ``threshold``.
     """
-    limits = hand_set.limits
+    limits = limits or hand_set.limits
     baselines = {
         "hand-set": FixedModel(hand_set),
         "logistic": ReadingsClassifier(make_pipeline(StandardScaler(), LogisticRegression(max_iter=1000)), limits),
         "boosting": ReadingsClassifier(HistGradientBoostingClassifier(random_state=0), limits),
-        "threshold": ThresholdRule(limits),
+        "threshold": ThresholdRule(hand_set.limits),
     }
     return {name: baseline.fit(train) for name, baseline in baselines.items()}
 
@@ -272,8 +288,9 @@ def evaluate(model: FallingRiskModel, episodes_dir, trained_dir=None, horizon=No
         raise ValueError(f"horizon: the model ({model.cpt_source}) records no fall_horizon; give the horizon "
                          f"its S is the risk of ({STEP!r} or H [s])")
     hand_set = paper_model()
+    limits = limits_with_speed(hand_set.limits)
     episodes = episodes_of(episodes_dir)
-    rows, fall_times_s = training_table(episodes, hand_set.limits, horizon, unsensed_s=push_starts_s(episodes_dir))
+    rows, fall_times_s = training_table(episodes, limits, horizon, unsensed_s=push_starts_s(episodes_dir))
     if rows["Z"].nunique() != 2:
         raise InvalidTrainingDataError(f"{episodes_dir}: {label_of(horizon)} is {sorted(rows['Z'].unique().tolist())}"
                                        " in every row: nothing to score")
@@ -283,9 +300,8 @@ def evaluate(model: FallingRiskModel, episodes_dir, trained_dir=None, horizon=No
     else:
         trained = episodes_of(Path(trained_dir) / "episodes")
         split = split_by_episode([e for e, _, _ in trained], seed=split_seed)
-        train_rows, _ = training_table(trained, hand_set.limits, horizon,
-                                       unsensed_s=push_starts_s(Path(trained_dir) / "episodes"))
-        learners.update(fit_baselines(train_rows[train_rows["episode"].map(split) == "train"], hand_set))
+        train_rows, _ = training_table(trained, limits, horizon, unsensed_s=push_starts_s(Path(trained_dir) / "episodes"))
+        learners.update(fit_baselines(train_rows[train_rows["episode"].map(split) == "train"], hand_set, limits))
     risks = {name: learner.predict_proba(rows)[:, 1] for name, learner in learners.items()}
     return {"label": label_of(horizon), "episodes": len(episodes), "rows": len(rows),
             "falls": rows.groupby("gait")["Z"].sum().astype(int).to_dict(),
@@ -328,7 +344,8 @@ def _horizon(episodes, pushes: dict, split: dict, horizon, hand_set: FallingRisk
         bar.set_postfix_str(f"{_name(horizon)}: {stage}", refresh=False)
         bar.update()
 
-    rows, fall_times_s = training_table(episodes, hand_set.limits, horizon, unsensed_s=pushes)
+    limits = limits_with_speed(hand_set.limits)
+    rows, fall_times_s = training_table(episodes, limits, horizon, unsensed_s=pushes)
     part = rows["episode"].map(split)
     train_rows, validation, test = (rows[part == name] for name in ("train", "validation", "test"))
     if train_rows["Z"].nunique() != 2:
@@ -337,13 +354,13 @@ def _horizon(episodes, pushes: dict, split: dict, horizon, hand_set: FallingRisk
             f"{sorted(train_rows['Z'].unique().tolist())}; the campaign must produce falls (harder terrain, "
             "pushes, more episodes)")
     done("labels")
-    learned = StructureSearch(hand_set.limits).fit(train_rows).structure_
+    learned = with_speed_factor(StructureSearch(hand_set.limits).fit(train_rows).structure_, limits.nodes[-1])
     done("structure")
-    networks = fit_networks(train_rows, {"Fig. 4": hand_set.structure, "learned": learned}, hand_set)
+    networks = fit_networks(train_rows, {"Fig. 4": hand_set.structure, "learned": learned}, hand_set, limits)
     likelihood = {name: network.score(validation) for name, network in networks.items()}
     best = max(likelihood, key=likelihood.get)
     done("networks")
-    learners = {"learned network": networks[best], **fit_baselines(train_rows, hand_set)}
+    learners = {"learned network": networks[best], **fit_baselines(train_rows, hand_set, limits)}
     done("baselines")
     entry = {"label": label_of(horizon),
              "rows": {"train": len(train_rows), "validation": len(validation), "test": len(test)},

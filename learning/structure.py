@@ -34,6 +34,9 @@ from falling_risk.limits import GaitLimits
 from falling_risk.structure import NetworkStructure
 from learning.base import InvalidTrainingDataError, most_probable_states
 
+#: The factor of the commanded speed: latent (the simulator labels no "too fast"), its one parent x7.
+SPEED_FACTOR = "Y4"
+
 
 def allowed_edges(measured, factors, fall: str = "Z", gait: str = "gait") -> set[tuple[str, str]]:
     """Every edge the layering permits: X -> Y, gait -> Y, Y -> Z, gait -> Z.
@@ -128,3 +131,36 @@ class StructureSearch(BaseEstimator):
         parents = {node: tuple(sorted(graph.predecessors(node), key=order.index)) for node in (*factors, "Z")}
         self.structure_ = NetworkStructure(measured=measured, factors=factors, parents=parents)
         return self
+
+
+def with_speed_factor(structure: NetworkStructure, speed_node: str) -> NetworkStructure:
+    """``structure`` with the measured node ``speed_node`` and a factor :data:`SPEED_FACTOR` on it, a parent of Z.
+
+    The commanded speed changes no labelled factor (the simulator's Y1..Y3 are errors and terrain), but it
+    changes how often a step with those factors falls: on foam and rough ground a step's fall rate rises with
+    speed (docs/learning.md). A factor of its own, as a parent of Z beside the others, lets Z's table take
+    that up with each of them. It is latent, so EM fits it (:class:`learning.em.SoftEvidenceEM` takes rows
+    that label some factors), starting from Y4 = X7 read as its most probable state.
+
+    Parameters
+    ----------
+    structure : NetworkStructure
+        A structure without ``speed_node``.
+    speed_node : str
+        The measured node of the commanded speed (X7).
+
+    Returns
+    -------
+    NetworkStructure
+
+    Examples
+    --------
+    >>> s = with_speed_factor(NetworkStructure.paper(), "X7")
+    >>> s.measured[-1], s.parents["Y4"], s.parents["Z"]
+    ('X7', ('X7',), ('Y1', 'Y2', 'Y3', 'Y4', 'gait'))
+    """
+    fall_parents = [p for p in structure.parents_of(structure.fall) if p != structure.gait]
+    return NetworkStructure(measured=(*structure.measured, speed_node), factors=(*structure.factors, SPEED_FACTOR),
+                            parents={**structure.parents, SPEED_FACTOR: (speed_node,),
+                                     structure.fall: (*fall_parents, SPEED_FACTOR, structure.gait)},
+                            fall=structure.fall, gait=structure.gait)

@@ -9,6 +9,7 @@ from falling_risk import GaitLimits, InvalidMeasurementError, default_model, loa
 from falling_risk.bundled import DEFAULT_MODEL, DEMO_MEASUREMENTS, HANDSET_MODEL
 from falling_risk.demo import load_gaits, load_measurements, risk_as_walked, run
 from learning.campaign.conditions import CampaignConfig, load_campaign_config
+from robot.episode.measurements import limits_with_speed
 
 from script_modules import load_script
 
@@ -21,7 +22,7 @@ def test_default_model_is_learned_from_the_bundled_default_campaign_with_its_rep
     assert model.fall_horizon == "step"  # the risk of one step, as the layer's reward sums it
     assert 0.0 < model.stability_demand < 0.5 and set(model.typical_readings) == set(model.gaits)
     assert CampaignConfig.from_toml(folder / "campaign.toml").values == load_campaign_config("default").values
-    assert model.limits == paper_model().limits and model.gaits == paper_model().gaits
+    assert model.limits == limits_with_speed(paper_model().limits) and model.gaits == paper_model().gaits
     report = (folder / "report.md").read_text()
     pictures = re.findall(r"\]\((calibration_(?:step|H[0-9.]+)\.png)\)", report)
     assert "calibration_step.png" in pictures

@@ -68,6 +68,17 @@ def test_conditions_are_a_pure_function_of_config_and_index():
     assert len(b.pushes) == 2 and all(200 <= (p.force_n[0] ** 2 + p.force_n[1] ** 2) ** 0.5 <= 300 for p in b.pushes)
 
 
+def test_rough_ground_is_foam_by_its_probability_and_other_draws_stay():
+    config = load_campaign_config("default")
+    rough = [i for i in range(60) if episode_conditions(config, i).record()["terrain"] == "rough"]
+    foam = {p: config.updated({"course.rough.soft_probability": p}) for p in (0.0, 0.5, 1.0)}
+    soft = {p: [episode_conditions(c, i).course.segments[1].soft for i in rough] for p, c in foam.items()}
+    assert not any(soft[0.0]) and all(soft[1.0]) and 0 < sum(soft[0.5]) < len(rough)
+    assert [episode_conditions(foam[0.0], i) for i in range(60)] == [episode_conditions(config, i) for i in range(60)]
+    boxes = [episode_conditions(foam[p], rough[0]).course.segments[1] for p in (0.0, 1.0)]
+    assert boxes[0].boxes_m().tolist() == boxes[1].boxes_m().tolist()  # the same boxes, of foam
+
+
 @pytest.mark.slow
 def test_the_tiny_campaign_draws_every_terrain_both_gaits_speed_changes_and_pushes():
     drawn = [episode_conditions(SHORT, i) for i in range(SHORT.episodes)]
@@ -88,6 +99,7 @@ def test_the_tiny_campaign_draws_every_terrain_both_gaits_speed_changes_and_push
     ({"gait": {"hopping": 1}}, "gait: unknown choices ['hopping']"),
     ({"speed.quadruped_mps": [0.02, 0.3]}, "speed.quadruped_mps: the quadruped walker takes at most 0.05 m/s"),
     ({"pushes.body": "tail"}, "pushes.body: no body 'tail' on the robot"),
+    ({"course.rough.soft_probability": 1.5}, "course.rough.soft_probability"),
 ])
 def test_a_bad_config_is_refused_naming_the_key(change, message):
     with pytest.raises(InvalidCampaignError) as error:
@@ -142,6 +154,21 @@ def test_a_finished_campaign_runs_nothing_again(local_run):
     again = run_campaign(SHORT, out, run=_must_not_run)
     assert again.index.tolist() == manifest.index.tolist()
     assert {p: p.stat().st_mtime_ns for p in out.glob("batch-*.parquet")} == before
+
+
+@pytest.mark.slow
+def test_a_campaign_made_before_a_key_existed_resumes_as_the_same_campaign(local_run, tmp_path):
+    out, manifest = local_run
+    older = tmp_path / "older"
+    older.mkdir()
+    for path in out.glob("batch-*.parquet"):
+        (older / path.name).write_bytes(path.read_bytes())
+    stored = json.loads((out / MANIFEST).read_text())
+    del stored["config"]["course.rough.soft_probability"]  # a key added later, at its default
+    (older / MANIFEST).write_text(json.dumps(stored))
+    assert run_campaign(SHORT, older, run=_must_not_run).index.tolist() == manifest.index.tolist()
+    with pytest.raises(CampaignMismatchError, match="course.rough.soft_probability: 0.0 != 0.5"):
+        run_campaign(SHORT.updated({"course.rough.soft_probability": 0.5}), older)
 
 
 def _must_not_run(conditions):

@@ -3,7 +3,8 @@
 import pandas as pd
 import pytest
 
-from falling_risk import paper_model
+from falling_risk import load_model, paper_model
+from falling_risk.bundled import DEFAULT_MODEL
 from falling_risk.cli import main
 from robot.episode import EpisodeConfig, run_episode
 from robot.episode.closed_loop import locomotion_policy
@@ -45,6 +46,17 @@ def test_on_flat_ground_the_same_walk_stays_biped_and_speeds_up():
 
 def test_fig10_is_written(towards_a_step, tmp_path):
     plot_fig10(towards_a_step, paper_model(), tmp_path / "fig10.png")
+    assert (tmp_path / "fig10.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_the_shipped_model_reads_the_commanded_speed_and_its_fig10_is_written(tmp_path):
+    model = load_model(DEFAULT_MODEL)
+    assert model.limits.columns[-1] == "x7"
+    episode = run_episode(EpisodeConfig(course=Course("flat", (Flat(2.0),), goal_m=2.0), duration_s=4.0),
+                          locomotion_policy(model))
+    x7 = episode.decisions["decision_x7"]
+    assert len(x7) >= 2 and x7.between(0.0, 0.08).all()  # above the slowest biped speed, within its range
+    plot_fig10(episode, model, tmp_path / "fig10.png")
     assert (tmp_path / "fig10.png").read_bytes()[:4] == b"\x89PNG"
 
 

@@ -68,11 +68,20 @@ def test_with_latent_factors_a_factor_whose_states_are_swapped_fits_exactly_as_w
     (lambda r: r.assign(gait="hopping"), "gait"),
     (lambda r: r.assign(Z=2), "Z"),
     (lambda r: r.drop(columns="X6"), "X6"),
-    (lambda r: r.drop(columns="Y2"), "label all factors"),
 ])
 def test_bad_rows_are_refused_by_name(change, match):
     with pytest.raises(InvalidTrainingDataError, match=match):
         SoftEvidenceEM(MODEL, max_iterations=1).fit(change(sampled_rows(50)))
+
+
+def test_a_factor_without_labels_is_summed_out_of_the_likelihood():
+    # Rows that label Y1 and Y3 but not Y2: each row's likelihood is the sum over Y2 of the fully labelled ones.
+    rows = sampled_rows(300, seed=3)
+    em = SoftEvidenceEM(MODEL, max_iterations=0).fit(rows)
+    latent = np.exp(em.score_samples(rows.drop(columns="Y2")))
+    labelled = sum(np.exp(em.score_samples(rows.assign(Y2=state))) for state in (0, 1))
+    np.testing.assert_allclose(latent, labelled, rtol=1e-12, atol=0)
+    assert not np.allclose(latent, np.exp(em.score_samples(rows)))  # Y2's labels did count
 
 
 def test_the_constructor_keeps_its_parameters_and_fit_checks_them():

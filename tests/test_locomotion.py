@@ -131,7 +131,41 @@ def test_risk_of_the_wrong_shape_or_not_a_probability_is_rejected():
             layer.update(risk)
 
 
+def test_a_risk_per_speed_of_the_wrong_shape_or_not_a_probability_is_rejected():
+    layer = LocomotionLayer(P)
+    with pytest.raises(ValueError, match=r"speed_risk: expected shape \(2, 17\)"):
+        layer.update(flat(0.1, 0.1), np.zeros((3, HORIZON)))
+    with pytest.raises(ValueError, match="speed_risk: every Falling Risk must be a probability"):
+        layer.update(flat(0.1, 0.1), np.full((2, HORIZON), np.nan))
+
+
 # --- strategy II: eq. 10-16 ----------------------------------------------------------------
+
+
+def test_a_risk_per_speed_makes_strategy_two_choose_by_it():
+    # The same risk at v_n: with no risk per speed the biped speeds up; where v_n + dv is riskier it holds,
+    # and where v_n - dv is also safer it slows down. A risk per speed held at v_n's changes nothing.
+    risk = flat(0.45, 0.05)  # near D = 1/2
+    choices = {}
+    for name, speed_risk in {"none": None, "same": risk[[0, 0]], "faster riskier": [[0.45] * HORIZON, [0.6] * HORIZON],
+                             "slower safer": [[0.05] * HORIZON, [0.6] * HORIZON]}.items():
+        layer = LocomotionLayer(P)
+        choices[name] = layer.update(risk, None if speed_risk is None else np.asarray(speed_risk))
+    v_n, dv = P.initial_speed_mps["biped"], P.speed_step_mps("biped")
+    assert choices["none"] == choices["same"] == pytest.approx(v_n + dv)
+    assert choices["faster riskier"] == pytest.approx(v_n)
+    assert choices["slower safer"] == pytest.approx(v_n - dv)
+
+
+def test_the_candidate_speeds_stay_inside_the_range():
+    layer = LocomotionLayer(P)
+    low, high = P.speed_limits_mps("biped")
+    dv = P.speed_step_mps("biped")
+    assert layer.speed_candidates_mps() == pytest.approx((P.initial_speed_mps["biped"] - dv,
+                                                          P.initial_speed_mps["biped"] + dv))
+    for _ in range(40):
+        layer.update(flat(0.0, 0.0))
+    assert layer.speed_candidates_mps() == pytest.approx((high - dv, high))
 
 
 def test_speed_rises_when_stable_and_stays_in_range():

@@ -5,6 +5,7 @@ import pytest
 
 from falling_risk import paper_model
 from robot.episode.closed_loop import course_parameters, locomotion_policy
+from robot.episode.measurements import MEASUREMENTS, SPEED, speed_reading_mps
 from robot.episode.policy import DecisionPoint, LocomotionPolicy, SpeedSchedule
 from robot.gait.transition import TRANSITION_GROUND_M
 from robot.locomotion.forecast import FallingRiskForecast, committed_risk
@@ -90,7 +91,7 @@ def test_a_change_of_gait_is_offered_only_where_the_scan_shows_its_ground_level(
     past_the_platform = point(step_scan, cog_x_m=1.0, gait="quadruped")  # its edge down at 0.9 m, under the crawl
     assert not crawl.change_fits(past_the_platform) and level.change_fits(past_the_platform)
     assert policy().change_fits(point(None))  # without a commitment: anywhere, the paper's case
-    risk, _, fits = level.risk(point(step_scan, cog_x_m=0.2))
+    risk, _, _, fits = level.risk(point(step_scan, cog_x_m=0.2))
     assert (risk[1] == 1.0).all() and (risk[0] < 1.0).all() and not fits  # no quadruped offered; the biped goes on
     decision = level.decide(point(step_scan, cog_x_m=0.2, errors=ERRORS * 3))
     assert decision.gait == "biped" and decision.details["change_fits"] is False  # the log says why
@@ -238,3 +239,44 @@ def test_the_closed_loop_commits_a_model_of_one_steps_risk_and_not_the_hand_set_
     assert locomotion_policy(paper_model()).commitment_m is None
     with pytest.raises(ValueError, match="commitment_m"):
         LocomotionPolicy(_StepRisk(), STEP_LENGTHS_M, commitment_m=-1.0)
+
+
+class _SpeedRisk:
+    """A risk of one step that reads the speed: 0 at or below x7 = 0.03 m/s, rising to 1 at 0.05 m/s."""
+
+    gaits = ("biped", "quadruped")
+    columns = (*MEASUREMENTS, SPEED.column)
+
+    def __call__(self, measurements):
+        return np.clip((measurements[..., 6] - 0.03) * 50, 0.0, 1.0)
+
+
+def test_each_gait_reads_its_own_speed_and_the_gait_in_use_any_speed_asked(step_scan):
+    reader = LocomotionPolicy(_SpeedRisk(), STEP_LENGTHS_M)
+    rows = reader.horizon_measurements(point(step_scan))
+    assert rows.shape == (2, 17, 7)
+    np.testing.assert_allclose(rows[0, :, 6], speed_reading_mps("biped", 0.08))  # v_n
+    np.testing.assert_allclose(rows[1, :, 6], speed_reading_mps("quadruped", 0.025))  # v_b
+    slower = reader.horizon_measurements(point(step_scan), speed_mps=0.065)
+    np.testing.assert_allclose(slower[0, :, 6], speed_reading_mps("biped", 0.065))
+    np.testing.assert_array_equal(slower[1], rows[1])  # another gait keeps its own
+    assert not np.array_equal(slower[0, :, 4:6], rows[0, :, 4:6])  # shorter steps land elsewhere
+
+
+def test_strategy_two_weighs_each_speed_by_its_own_risk_when_the_risk_reads_the_speed(step_scan):
+    reader = LocomotionPolicy(_SpeedRisk(), STEP_LENGTHS_M, gait_selection=False)
+    risk, speed_risk, _, _ = reader.risk(point(step_scan))
+    assert risk[0, 0] == pytest.approx(0.5) and speed_risk.shape == (2, 17)
+    assert speed_risk[0, 0] < risk[0, 0] < speed_risk[1, 0]  # at v_n - dv and v_n + dv
+    assert reader.decide(point(step_scan)).speed_mps < 0.08  # the risk at v_n + dv outweighs its speed
+    blind = LocomotionPolicy(_StepRisk(), STEP_LENGTHS_M, gait_selection=False)
+    assert blind.risk(point(step_scan))[1] is None
+    assert blind.decide(point(step_scan)).speed_mps > 0.08  # the paper's assumption: the same risk at any speed
+
+
+def test_a_forecast_of_readings_the_robot_does_not_give_is_refused():
+    class Unknown(_SpeedRisk):
+        columns = ("x1", "x2")
+
+    with pytest.raises(ValueError, match=r"forecast: reads \['x1', 'x2'\]"):
+        LocomotionPolicy(Unknown(), STEP_LENGTHS_M)

@@ -6,7 +6,8 @@ platform) in the DART simulation, in one gait at Table I's basis speed of
 0.08 m/s (``falling-risk course --strategy fixed --seed 0 --duration 30``).
 Each row is one time step k as the locomotion layer decides on it
 (:func:`learning.campaign.labels.step_labels`): x1..x4 averaged over the
-step, x5 and x6 read by the laser where the step lands, the gait, and
+step, x5 and x6 read by the laser where the step lands, x7 the speed it
+was commanded (above the slowest of Table I's range), the gait, and
 whether the step ended in a fall. Seed 0's biped crosses the cushions (its
 errors peak there, at 9-14 s), reads the riser ahead from 19.9 s, cannot
 climb it, and stands stepping against it to the end.
@@ -17,18 +18,19 @@ machine writes the same file).
 
 from pathlib import Path
 
-from learning.campaign.labels import step_labels
+from learning.campaign.labels import speed_reading_mps_per_gait, step_labels
 from robot.episode.closed_loop import run_course
 
 COURSE = "paper_experiment"
 SEED = 0
 DURATION_S = 30.0
-COLUMNS = ["time_s", "x1", "x2", "x3", "x4", "x5", "x6", "gait"]
+COLUMNS = ["time_s", "x1", "x2", "x3", "x4", "x5", "x6", "x7", "gait"]
 
 
 def main(out: Path = Path(__file__).with_name("demo_walk.csv")) -> None:
     episode = run_course(COURSE, strategy="fixed", seed=SEED, duration_s=DURATION_S)
     steps = step_labels(episode.log, episode.summary["outcome"])
+    steps["x7"] = speed_reading_mps_per_gait(steps["gait"], steps["speed_cmd_mps"])
     table = steps[COLUMNS].assign(fall=steps["Z"])
     table.to_csv(out, index=False, float_format="%.6g")
     print(f"wrote {out} ({len(table)} steps, {episode.summary['outcome']} at {episode.summary['time_s']} s)")

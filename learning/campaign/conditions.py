@@ -74,6 +74,7 @@ SCHEMA: dict[str, tuple[str, object]] = {
     "course.rough.height_m": ("positive", [0.005, 0.02]),
     "course.rough.size_m": ("positive", [0.10, 0.25]),
     "course.rough.density_per_m2": ("range", [10.0, 40.0]),
+    "course.rough.soft_probability": ("probability", 0.0),
     "course.bumps.length_m": ("positive", [1.5, 2.0]),
     "course.bumps.count": ("integers", [1, 3]),
     "course.bumps.height_m": ("positive", [0.005, 0.02]),
@@ -183,6 +184,33 @@ class CampaignConfig:
             values[key] = _check(key, kind, flat.get(key, default))
         _check_consistent(values)
         return cls(json.loads(json.dumps(values)))
+
+    @classmethod
+    def from_stored(cls, values: Mapping) -> CampaignConfig:
+        """The config a campaign directory's manifest stored (its :attr:`values`), keys added since at their defaults.
+
+        A key's default draws what was drawn before the key existed (foam on rough ground, model errors:
+        none), so a campaign made before it resumes as the same campaign.
+
+        Parameters
+        ----------
+        values : mapping
+            Dotted key -> plain value, as :attr:`values` gave them when the manifest was written.
+
+        Returns
+        -------
+        CampaignConfig
+
+        Examples
+        --------
+        >>> stored = dict(load_campaign_config("tiny").values)
+        >>> del stored["course.rough.soft_probability"]
+        >>> CampaignConfig.from_stored(stored).differences(load_campaign_config("tiny"))
+        []
+        """
+        added = {key: _check(key, kind, default) for key, (kind, default) in SCHEMA.items()
+                 if key not in values and default is not None}
+        return cls(json.loads(json.dumps({**values, **added})))
 
     @classmethod
     def from_toml(cls, path) -> CampaignConfig:
@@ -491,9 +519,11 @@ def _terrain(values: dict, rng: np.random.Generator, kind: str, friction: float,
         return Flat(length, friction=friction)
     if kind == "rough":  # the boxes' heights and sides lie between half the drawn figure and it
         height, size = _uniform(rng, get["height_m"]), _uniform(rng, get["size_m"])
+        density = _uniform(rng, get["density_per_m2"])
+        # foam is drawn only where it may come, so that a config without foam draws what it drew before
+        soft = get["soft_probability"] > 0 and bool(rng.random() < get["soft_probability"])
         return RoughGround(length, height_range_m=(height / 2, height), size_range_m=(size / 2, size),
-                           density_per_m2=_uniform(rng, get["density_per_m2"]), width_m=ROUGH_WIDTH_M, seed=seed,
-                           friction=friction)
+                           density_per_m2=density, width_m=ROUGH_WIDTH_M, seed=seed, friction=friction, soft=soft)
     if kind == "bumps":  # one bump per equal share of the segment, anywhere in its share
         count = int(rng.integers(get["count"][0], get["count"][1] + 1))
         diameter, share = _uniform(rng, get["diameter_m"]), length / max(count, 1)

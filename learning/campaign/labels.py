@@ -56,7 +56,7 @@ import numpy as np
 import pandas as pd
 
 from falling_risk.model import STEP  # the horizon of step_labels, and the fall_horizon of its models
-from robot.episode.measurements import MEASUREMENTS
+from robot.episode.measurements import MEASUREMENTS, SPEED, speed_reading_mps
 from robot.episode.observe import MIN_SAMPLES, mean_errors
 from robot.gait.switcher import TRANSITION, WALKERS, WALKING
 from robot.gait.transition import TRANSITION_GROUND_M
@@ -312,7 +312,9 @@ def training_table(episodes, limits, horizon, unsensed_s=None) -> tuple[pd.DataF
         are left out.
     limits : GaitLimits
         The log's reading columns (:attr:`~falling_risk.GaitLimits.columns`,
-        x1..x6), the table's node names for them, and their x_max.
+        x1..x6), the table's node names for them, and their x_max. With x7
+        (:func:`robot.episode.measurements.limits_with_speed`) it is read off the
+        commanded speed of each row (:func:`~robot.episode.measurements.speed_reading_mps`).
     horizon : float or str
         H of the fall label Z [s] (:func:`fall_labels`), or :data:`STEP` (:func:`step_labels`).
     unsensed_s : dict, optional
@@ -338,6 +340,10 @@ def training_table(episodes, limits, horizon, unsensed_s=None) -> tuple[pd.DataF
         rows = (step_labels(log, outcome, unsensed_s.get(episode, ())) if horizon == STEP
                 else fall_labels(log, outcome, horizon))
         labelled = factor_labels(rows, limits)
+        if SPEED.column in limits.columns:
+            if "speed_cmd_mps" not in labelled.columns:
+                raise ValueError(f"episode {episode}: the log has no speed_cmd_mps, which x7 is read from")
+            labelled[SPEED.column] = speed_reading_mps_per_gait(labelled["gait"], labelled["speed_cmd_mps"])
         if outcome == "fall":
             fall_times_s[episode] = float(log.loc[log["fall"].astype(bool), "time_s"].iloc[0])
         renamed = labelled.rename(columns=dict(zip(limits.columns, limits.nodes)))
@@ -345,6 +351,33 @@ def training_table(episodes, limits, horizon, unsensed_s=None) -> tuple[pd.DataF
         tables.append(renamed[["time_s", *speed, *limits.nodes, "gait", "Y1", "Y2", "Y3", "Z"]].assign(episode=episode))
     rows = pd.concat(tables, ignore_index=True)
     return rows[np.isfinite(rows[list(limits.nodes)]).all(axis=1)].reset_index(drop=True), fall_times_s
+
+
+def speed_reading_mps_per_gait(gaits: pd.Series, speeds_mps: pd.Series) -> np.ndarray:
+    """x7 of rows of several gaits (:func:`~robot.episode.measurements.speed_reading_mps`, gait by gait).
+
+    Parameters
+    ----------
+    gaits : pandas.Series
+        The gait of each row.
+    speeds_mps : pandas.Series
+        Its commanded speed [m/s].
+
+    Returns
+    -------
+    numpy.ndarray
+        x7 [m/s] per row.
+
+    Examples
+    --------
+    >>> speed_reading_mps_per_gait(pd.Series(["biped", "quadruped"]), pd.Series([0.1, 0.025])).round(4).tolist()
+    [0.06, 0.0125]
+    """
+    x7 = np.full(len(gaits), np.nan)
+    for gait in pd.unique(gaits):
+        where = (gaits == gait).to_numpy()
+        x7[where] = speed_reading_mps(gait, speeds_mps.to_numpy(dtype=float)[where])
+    return x7
 
 
 def split_by_episode(episodes, fractions=(0.6, 0.2, 0.2), seed: int = 0) -> dict:

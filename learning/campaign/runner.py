@@ -145,7 +145,7 @@ def _resume(config: CampaignConfig, out_dir: Path) -> dict[int, dict]:
         if stored.get("format_version") != FORMAT_VERSION:
             raise CampaignMismatchError(f"{manifest}: format_version {stored.get('format_version')!r}, this "
                                         f"module writes {FORMAT_VERSION}; write to another directory")
-        stored = CampaignConfig(stored["config"])
+        stored = CampaignConfig.from_stored(stored["config"])
         differences = stored.differences(config)
         if differences:
             raise CampaignMismatchError(

@@ -34,7 +34,6 @@ from learning.online.checkpoint import load_checkpoint, save_counts, write_whole
 from learning.online.em import OnlineEM
 from learning.online.labels import DelayedLabels, LabelCounts
 from robot.episode.closed_loop import course_config, locomotion_policy
-from robot.episode.measurements import MEASUREMENTS
 from robot.episode.runner import Episode, run_episode
 
 #: --start -> the model the first run decides on.
@@ -113,7 +112,7 @@ class OnlineLearningPolicy:
         robot.episode.policy.Decision
         """
         decision = self.policy.decide(point)
-        self.labels.add(point.time_s, [decision.details[f"decision_{c}"] for c in MEASUREMENTS], point.gait)
+        self.labels.add(point.time_s, [decision.details[f"decision_{c}"] for c in self.policy.forecast.columns], point.gait)
         self.labels.advance(point.time_s)
         if self.labels.ready >= self.batch_rows:
             self.learn()

@@ -1,4 +1,4 @@
-"""The measurement vector x1..x6 of the Falling Risk model, from what the robot senses.
+"""The measurement vector x1..x6 of the Falling Risk model, from what the robot senses, and x7, its own speed.
 
 The definitions and units are those of ``falling_risk.limits``
 (docs/measurements.md):
@@ -14,7 +14,13 @@ x5  ground slope ahead                                   rad    laser scan
 x6  step height ahead                                    m      laser scan
 ==  ===================================================  =====  ===========================
 
-Every quantity comes from the state estimator (:mod:`robot.estimation`),
+A learned model may read a seventh, x7 (:data:`SPEED`): the speed the
+locomotion layer commands, above the slowest of Table I's range for the
+gait (:func:`speed_reading_mps`). It is not sensed but known, and what
+strategy II chooses; without it the risk of a step is the same at every
+speed, while on rough ground and foam a step's fall rate rises with it.
+
+Every quantity x1..x6 comes from the state estimator (:mod:`robot.estimation`),
 which sees only the sensor hardware's noisy, late readings
 (:mod:`robot.sim.hardware`); a ZMP with no foot loaded is NaN (the Falling
 Risk core reads it as a dropout, the worst case).
@@ -26,11 +32,65 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from falling_risk.limits import GaitLimits
+from falling_risk.limits import GaitLimits, Measurement
+from robot.locomotion.parameters import LocomotionParameters
 from robot.sim.sensors import CONTACT_FORCE_N
 
 #: The measurement vector's names, as the episode log's columns: the paper's x1..x6.
 MEASUREMENTS = GaitLimits.paper().columns
+#: x7: the commanded speed above the slowest of the gait's range (:func:`speed_reading_mps`).
+SPEED = Measurement("X7", "commanded speed above the slowest of the gait's range (Table I: v_b0 / 2)", "m/s")
+_TABLE_I = LocomotionParameters()
+
+
+def speed_reading_mps(gait: str, speed_mps):
+    """x7 of a gait at a commanded speed: the speed above the slowest of Table I's range for it.
+
+    The reference is the slowest speed strategy II commands, v_b0 / 2 of Table I, so that eq. 2 reads the
+    slowest walk as no speed at all (Pr(X7 = 1) = 0) and the top of the range, v_b0 above it, as x7_max. It is
+    Table I's range whatever a run's parameters, as the readings a model was trained on.
+
+    Parameters
+    ----------
+    gait : str
+        A gait of Table I.
+    speed_mps : float, numpy.ndarray or pandas.Series
+        The commanded speed [m/s].
+
+    Returns
+    -------
+    float, numpy.ndarray or pandas.Series
+        x7 [m/s], of the type of ``speed_mps``.
+
+    Examples
+    --------
+    >>> round(speed_reading_mps("biped", 0.08), 3), round(speed_reading_mps("quadruped", 0.0125), 4)
+    (0.04, 0.0)
+    """
+    return speed_mps - _TABLE_I.speed_limits_mps(gait)[0]
+
+
+def limits_with_speed(limits: GaitLimits) -> GaitLimits:
+    """``limits`` and x7 (:data:`SPEED`), whose x_max per gait is the width of Table I's speed range, v_b0.
+
+    Parameters
+    ----------
+    limits : GaitLimits
+        The limits of x1..x6 (or any measured nodes without x7).
+
+    Returns
+    -------
+    GaitLimits
+
+    Examples
+    --------
+    >>> limits = limits_with_speed(GaitLimits.paper())
+    >>> limits.columns[-1], limits.x_max["biped"][-1], limits.x_max["quadruped"][-1]
+    ('x7', 0.08, 0.025)
+    """
+    low, high = _TABLE_I.speed_range
+    width = {gait: (high - low) * _TABLE_I.initial_speed_mps[gait] for gait in limits.gaits}
+    return GaitLimits((*limits.measurements, SPEED), {gait: (*limits.x_max[gait], width[gait]) for gait in limits.gaits})
 
 
 @dataclass(frozen=True)

@@ -63,8 +63,8 @@ def plot_fig10(episode: Episode, model: FallingRiskModel, path) -> None:
     Parameters
     ----------
     episode : Episode
-        A closed-loop run (:func:`robot.episode.closed_loop.run_course`): its decisions carry x1..x6, risks,
-        rewards and basis speeds.
+        A closed-loop run (:func:`robot.episode.closed_loop.run_course`): its decisions carry the model's
+        readings (x1..x6, and x7 for a model that reads the speed), risks, rewards and basis speeds.
     model : FallingRiskModel
         The model it decided on, for the factors' probabilities.
     path : str or path-like
@@ -73,7 +73,7 @@ def plot_fig10(episode: Episode, model: FallingRiskModel, path) -> None:
     plt = _pyplot()
     decisions, log = episode.decisions, episode.log
     t = decisions["time_s"].to_numpy()
-    x = decisions[[f"decision_{column}" for column in MEASUREMENTS]].to_numpy()
+    x = decisions[[f"decision_{column}" for column in model.limits.columns]].to_numpy()
     gait = np.array([model.gaits.index(g) for g in decisions["gait"]])
     finite = np.isfinite(x).all(axis=1)
     factors = np.full((len(t), len(model.structure.factors)), np.nan)

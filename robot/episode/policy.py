@@ -9,10 +9,12 @@ and the speed of the next step. Two policies:
   is a function of time (open loop, for campaigns and comparisons);
 * :class:`LocomotionPolicy`: the paper's closed loop. It predicts the
   measurement vector of every gait over the next N + 1 steps (the current
-  errors x1..x4, and x5, x6 from the laser at the positions that gait would
-  reach), reads Falling Risk for all of them in one call, and runs strategy
-  II (:meth:`LocomotionLayer.update`) and strategy I
-  (:meth:`LocomotionLayer.select`).
+  errors x1..x4, x5, x6 from the laser at the positions that gait would
+  reach, and x7, the gait's speed, for a Falling Risk that reads it), reads
+  Falling Risk for all of them in one call, and runs strategy II
+  (:meth:`LocomotionLayer.update`) and strategy I
+  (:meth:`LocomotionLayer.select`). On a Falling Risk that reads the speed,
+  strategy II weighs each speed it may choose by the risk at that speed.
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 
 from falling_risk.limits import errors_in_other_gait
-from robot.episode.measurements import MEASUREMENTS
+from robot.episode.measurements import MEASUREMENTS, SPEED, speed_reading_mps
 from robot.locomotion.forecast import committed_risk, window_steps
 from robot.locomotion.layer import LocomotionLayer
 from robot.locomotion.parameters import LocomotionParameters
@@ -122,7 +124,9 @@ class LocomotionPolicy:
     ----------
     forecast : RiskForecast
         Falling Risk of every gait from per-gait horizon measurements, for
-        example ``FallingRiskForecast(falling_risk.load_model(...))``.
+        example ``FallingRiskForecast(falling_risk.load_model(...))``. Its
+        ``columns``, if it has them, say which readings it takes: x1..x6, or
+        x1..x7 (x7 the speed, :func:`~robot.episode.measurements.speed_reading_mps`).
     step_length_m : dict
         Per gait, a function speed [m/s] -> how far [m] that gait advances in
         one time step k (between two of its decision points): the biped's
@@ -171,6 +175,10 @@ class LocomotionPolicy:
         self.typical_errors = None if typical_errors is None else _checked_errors(typical_errors, self.layer.gaits)
         self.transition_cog_m = (dict.fromkeys(self.layer.gaits, 0.0) if transition_cog_m is None
                                  else _checked_offsets(transition_cog_m, self.layer.gaits))
+        self.columns = tuple(getattr(forecast, "columns", MEASUREMENTS))
+        if self.columns not in (MEASUREMENTS, (*MEASUREMENTS, SPEED.column)):
+            raise ValueError(f"forecast: reads {list(self.columns)}; the robot gives {list(MEASUREMENTS)}, "
+                             f"and {SPEED.column} (its speed) after them")
         self.forecast = forecast
         self.step_length_m = step_length_m
         self.commitment_m = commitment_m
@@ -182,8 +190,10 @@ class LocomotionPolicy:
         """The gait in use, as the locomotion layer has it."""
         return self.layer.gait
 
-    def horizon_measurements(self, point: DecisionPoint, extra_steps: int = 0) -> np.ndarray:
-        """x1..x6 for every gait and step n = 0..N (+ ``extra_steps``) ahead, shape (n_gaits, N + 1 + extra, 6).
+    def horizon_measurements(self, point: DecisionPoint, extra_steps: int = 0,
+                             speed_mps: float | None = None) -> np.ndarray:
+        """x1..x6 (and x7) for every gait and step n = 0..N (+ ``extra_steps``) ahead, shape
+        (n_gaits, N + 1 + extra, 6 or 7).
 
         Ahead of the robot, gait a advances by its step length at its speed
         (v_n for the gait in use, v_b for the others) per step; step n reads
@@ -209,7 +219,8 @@ class LocomotionPolicy:
         the biped looked safe again on the cushions the crawl was crossing, and
         the robot changed gait back and forth (six changes, then a fall).
         With no scan yet, or where the scan does not reach, x5 and x6 are NaN:
-        the forecast reads that as the worst case.
+        the forecast reads that as the worst case. x7, for a forecast that
+        reads it, is the speed of each gait as above.
 
         Parameters
         ----------
@@ -217,16 +228,18 @@ class LocomotionPolicy:
             The decision point: the gait in use, its errors x1..x4, the COG x [m] and the laser scan.
         extra_steps : int
             Steps beyond the horizon (for :func:`~robot.locomotion.forecast.committed_risk`).
+        speed_mps : float, optional
+            The speed of the gait in use [m/s], to forecast it at another than v_n.
 
         Returns
         -------
         numpy.ndarray
-            x1..x6 in m, m, rad, rad/s, rad, m; shape (n_gaits, N + 1 + extra_steps, 6), gaits in the
-            layer's order.
+            x1..x6 in m, m, rad, rad/s, rad, m (and x7 in m/s); shape (n_gaits, N + 1 + extra_steps, 6 or 7),
+            gaits in the layer's order.
         """
         gaits = self.layer.gaits
         steps = np.arange(len(self._steps) + extra_steps)
-        rows = np.full((len(gaits), len(steps), 6), np.nan)
+        rows = np.full((len(gaits), len(steps), len(self.columns)), np.nan)
         self._last_errors[point.gait] = np.asarray(point.errors, dtype=float)
         for g, gait in enumerate(gaits):
             if gait == point.gait or self.typical_errors is None:
@@ -234,14 +247,27 @@ class LocomotionPolicy:
             else:
                 rows[g, :, :4] = errors_in_other_gait(point.errors, self.typical_errors[point.gait],
                                                       self.typical_errors[gait])
+            speed = self._speed_mps(gait, speed_mps)
             start_m = point.cog_x_m + self.transition_cog_m[gait] - self.transition_cog_m[point.gait]
-            positions = start_m + (steps + 1) * self._step_length_m(gait)
+            positions = start_m + (steps + 1) * self.step_length_m[gait](speed)
             if point.scan is not None:
                 rows[g, :, 4], rows[g, :, 5] = terrain_ahead(point.scan, positions)
+            if self.reads_speed:
+                rows[g, :, 6] = speed_reading_mps(gait, speed)
         return rows
 
-    def commitment_steps(self) -> list[int]:
+    @property
+    def reads_speed(self) -> bool:
+        """True when the forecast reads x7, the speed: strategy II then weighs each speed by its own risk."""
+        return len(self.columns) > len(MEASUREMENTS)
+
+    def commitment_steps(self, speed_mps: float | None = None) -> list[int]:
         """W_a per gait: the steps of gait a, at its speed, that :attr:`commitment_m` of ground holds.
+
+        Parameters
+        ----------
+        speed_mps : float, optional
+            The speed of the gait in use [m/s]; v_n by default.
 
         Returns
         -------
@@ -250,11 +276,12 @@ class LocomotionPolicy:
         """
         if self.commitment_m is None:
             return [0] * len(self.layer.gaits)
-        return [window_steps(self.commitment_m, self._step_length_m(gait)) for gait in self.layer.gaits]
+        return [window_steps(self.commitment_m, self.step_length_m[gait](self._speed_mps(gait, speed_mps)))
+                for gait in self.layer.gaits]
 
-    def risk(self, point: DecisionPoint) -> tuple[np.ndarray, np.ndarray, bool]:
-        """The risk the layer decides on (n_gaits, N + 1), the measurements of its steps n = 0..N, and whether a
-        change of gait fits here.
+    def risk(self, point: DecisionPoint) -> tuple[np.ndarray, np.ndarray | None, np.ndarray, bool]:
+        """The risk the layer decides on (n_gaits, N + 1), that of the gait in use at the other speeds strategy
+        II may choose, the measurements of steps n = 0..N, and whether a change of gait fits here.
 
         Parameters
         ----------
@@ -264,20 +291,35 @@ class LocomotionPolicy:
         -------
         risk : numpy.ndarray
             The forecast's S(k + n, a), or with :attr:`commitment_m` its committed risk.
+        speed_risk : numpy.ndarray or None
+            For a forecast that reads the speed (:attr:`reads_speed`) and with speed adjustment on: the same
+            for the gait in use at v_n - dv and v_n + dv (:meth:`LocomotionLayer.speed_candidates_mps`),
+            shape (2, N + 1); else None.
         measurements : numpy.ndarray
             :meth:`horizon_measurements` of steps 0..N.
         fits : bool
             :meth:`change_fits`: False where the other gaits' risk was set to 1.
         """
-        windows = self.commitment_steps()
-        measurements = self.horizon_measurements(point, max(windows))
-        risk = self.forecast(measurements)
-        if self.commitment_m is not None:
-            risk = committed_risk(risk, windows, len(self._steps))
+        risk, measurements = self._forecast(point)
         fits = self.change_fits(point)
         if not fits:
             risk[np.array(self.layer.gaits) != point.gait] = 1.0
-        return risk, measurements[:, :len(self._steps)], fits
+        speed_risk = None
+        if self.reads_speed and self.layer.speed_adjustment:
+            current = self.layer.gaits.index(point.gait)
+            speed_risk = np.array([self._forecast(point, speed)[0][current]
+                                   for speed in self.layer.speed_candidates_mps()])
+        return risk, speed_risk, measurements[:, :len(self._steps)], fits
+
+    def _forecast(self, point: DecisionPoint, speed_mps: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """The risk of every gait over steps 0..N (committed, with :attr:`commitment_m`), the gait in use at
+        ``speed_mps`` (v_n by default), and the measurements it was read from."""
+        windows = self.commitment_steps(speed_mps)
+        measurements = self.horizon_measurements(point, max(windows), speed_mps)
+        risk = self.forecast(measurements)
+        if self.commitment_m is not None:
+            risk = committed_risk(risk, windows, len(self._steps))
+        return risk, measurements
 
     def change_fits(self, point: DecisionPoint) -> bool:
         """True when a change of gait may begin here: its ground reads level.
@@ -308,10 +350,12 @@ class LocomotionPolicy:
         seen = point.scan.hits_m.shape[0] > 0 and point.scan.hits_m[:, 0].max() >= end_m
         return bool(seen and not np.any((edges_m >= soles_m) & (edges_m <= end_m)))
 
-    def _step_length_m(self, gait: str) -> float:
-        """How far [m] gait a advances per step at its speed: v_n for the gait in use, v_b for the others."""
-        speed = self.layer.speed_mps if gait == self.layer.gait else self.layer.basis_speed_mps[gait]
-        return self.step_length_m[gait](speed)
+    def _speed_mps(self, gait: str, speed_mps: float | None = None) -> float:
+        """The speed [m/s] gait a is forecast at: ``speed_mps`` (v_n by default) for the gait in use, v_b for
+        the others."""
+        if gait != self.layer.gait:
+            return self.layer.basis_speed_mps[gait]
+        return self.layer.speed_mps if speed_mps is None else speed_mps
 
     def decide(self, point: DecisionPoint) -> Decision:
         """One decision point: predict, then update (strategy II) and select (strategy I).
@@ -334,12 +378,12 @@ class LocomotionPolicy:
         """
         if point.gait != self.layer.gait:
             raise ValueError(f"point.gait: the robot is in {point.gait!r} but the layer in {self.layer.gait!r}")
-        risk, measurements, fits = self.risk(point)
-        self.layer.update(risk)
+        risk, speed_risk, measurements, fits = self.risk(point)
+        self.layer.update(risk, speed_risk)
         selection = self.layer.select()
         now = measurements[self.layer.gaits.index(point.gait), 0]
         details = {
-            **{f"decision_{column}": float(v) for column, v in zip(MEASUREMENTS, now)},
+            **{f"decision_{column}": float(v) for column, v in zip(self.columns, now)},
             **{f"risk_{g}": float(risk[i, 0]) for i, g in enumerate(self.layer.gaits)},
             **{f"peak_risk_{g}": float(risk[i].max()) for i, g in enumerate(self.layer.gaits)},
             **{f"reward_{g}": r for g, r in selection.rewards.items()},

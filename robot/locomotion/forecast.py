@@ -19,7 +19,8 @@ class RiskForecast(Protocol):
 
     The measurements are (N + 1, n_measured), the same for every gait, or
     (n_gaits, N + 1, n_measured), one row of steps per gait (each gait sees
-    the terrain where it would be).
+    the terrain where it would be). A forecast may say which readings it takes,
+    in that order, as ``columns`` (``("x1", ..., "x6")`` when it does not).
     """
 
     gaits: tuple[str, ...]
@@ -55,6 +56,7 @@ class FallingRiskForecast:
     def __init__(self, model, on_missing: str = "worst_case"):
         self.model = model
         self.gaits = model.gaits
+        self.columns = model.limits.columns  #: the readings it takes, in order (x1..x6, or x1..x7 with the speed)
         self.on_missing = on_missing
 
     def swap(self, model) -> None:

@@ -120,13 +120,16 @@ class LocomotionLayer:
         """R(k, a) accumulated since the last selection."""
         return dict(zip(self.gaits, self._selector.rewards.tolist()))
 
-    def update(self, risk) -> float:
+    def update(self, risk, speed_risk=None) -> float:
         """One time step k: adjust the speed, accumulate the rewards; return v_n [m/s].
 
         Parameters
         ----------
         risk : array (n_gaits, N + 1)
             Predicted Falling Risk S(k + n, a), n = 0..N, rows in gait order.
+        speed_risk : array (2, N + 1), optional
+            S(k + n) of the gait in use at v_n - dv and at v_n + dv (:meth:`speed_candidates_mps`), from a
+            Falling Risk that reads the speed. None: the paper's assumption, the risk at v_n for both.
 
         Returns
         -------
@@ -136,13 +139,9 @@ class LocomotionLayer:
         Raises
         ------
         ValueError
-            If ``risk`` has the wrong shape or a value outside [0, 1] (or NaN).
+            If ``risk`` or ``speed_risk`` has the wrong shape or a value outside [0, 1] (or NaN).
         """
-        risk = np.asarray(risk, dtype=float)
-        if risk.shape != self._shape:
-            raise ValueError(f"risk: expected shape {self._shape} (gaits {list(self.gaits)} x N + 1), got {risk.shape}")
-        if not (0.0 <= risk.min() and risk.max() <= 1.0):
-            raise ValueError("risk: every Falling Risk must be a probability in [0, 1] (NaN is not)")
+        risk = _checked_risk("risk", risk, self._shape, f"gaits {list(self.gaits)} x N + 1")
         # One reward evaluation scores every gait (the current one at v_n) and
         # the current gait at v_n - dv and v_n + dv: rows [gaits..., minus, plus].
         current = self.gaits.index(self.gait)
@@ -154,12 +153,29 @@ class LocomotionLayer:
         shifts[current] = adjuster.risk_shift(hold)
         speeds, shifts = np.array([speeds, shifts])
         rows = self._candidate_rows[current]
-        rewards = step_reward(speeds * self._basic_factor[current], risk[self._risk_rows[current]], shifts,
-                              self._weights, self.params)
+        if speed_risk is None:
+            option_risk = risk[self._risk_rows[current]]
+        else:
+            option_risk = np.vstack([risk, _checked_risk("speed_risk", speed_risk, (2, self._shape[1]),
+                                                         "v_n - dv and v_n + dv x N + 1")])
+        rewards = step_reward(speeds * self._basic_factor[current], option_risk, shifts, self._weights, self.params)
         if self.speed_adjustment:
             rewards[current] = rewards[rows[adjuster.choose(rewards[rows])]]
         self._selector.accumulate(rewards[: len(self.gaits)])
         return adjuster.speed_mps
+
+    def speed_candidates_mps(self) -> tuple[float, float]:
+        """v_n - dv and v_n + dv of the gait in use [m/s], each held inside its speed range: the speeds of
+        ``speed_risk`` in :meth:`update` (one outside the range is never chosen, so its risk is that at the
+        limit).
+
+        Returns
+        -------
+        tuple of float
+        """
+        adjuster = self._speeds[self.gait]
+        minus, _, plus = adjuster.candidates()
+        return max(minus, adjuster.low_mps), min(plus, adjuster.high_mps)
 
     def select(self) -> Selection:
         """At a decision point: choose the gait (eq. 9), reset the rewards, update v_b (eq. 16).
@@ -180,3 +196,13 @@ class LocomotionLayer:
         if self.gait != previous:
             self._speeds[self.gait].restart()
         return Selection(gait=self.gait, previous_gait=previous, rewards=rewards)
+
+
+def _checked_risk(name: str, risk, shape: tuple[int, int], axes: str) -> np.ndarray:
+    """``risk`` as an array of ``shape`` of probabilities, or a ValueError naming ``name``."""
+    risk = np.asarray(risk, dtype=float)
+    if risk.shape != shape:
+        raise ValueError(f"{name}: expected shape {shape} ({axes}), got {risk.shape}")
+    if not (0.0 <= risk.min() and risk.max() <= 1.0):
+        raise ValueError(f"{name}: every Falling Risk must be a probability in [0, 1] (NaN is not)")
+    return risk
