@@ -247,8 +247,9 @@ class _SpeedRisk:
     gaits = ("biped", "quadruped")
     columns = (*MEASUREMENTS, SPEED.column)
 
-    def __call__(self, measurements):
-        return np.clip((measurements[..., 6] - 0.03) * 50, 0.0, 1.0)
+    def __call__(self, measurements):  # (N + 1, 7) for every gait, or (n_gaits, N + 1, 7)
+        risk = np.clip((measurements[..., 6] - 0.03) * 50, 0.0, 1.0)
+        return np.broadcast_to(risk, (len(self.gaits), risk.shape[-1]))
 
 
 def test_each_gait_reads_its_own_speed_and_the_gait_in_use_any_speed_asked(step_scan):

@@ -237,23 +237,25 @@ class LocomotionPolicy:
             x1..x6 in m, m, rad, rad/s, rad, m (and x7 in m/s); shape (n_gaits, N + 1 + extra_steps, 6 or 7),
             gaits in the layer's order.
         """
-        gaits = self.layer.gaits
-        steps = np.arange(len(self._steps) + extra_steps)
-        rows = np.full((len(gaits), len(steps), len(self.columns)), np.nan)
         self._last_errors[point.gait] = np.asarray(point.errors, dtype=float)
-        for g, gait in enumerate(gaits):
-            if gait == point.gait or self.typical_errors is None:
-                rows[g, :, :4] = self._last_errors.get(gait, point.errors)
-            else:
-                rows[g, :, :4] = errors_in_other_gait(point.errors, self.typical_errors[point.gait],
-                                                      self.typical_errors[gait])
-            speed = self._speed_mps(gait, speed_mps)
-            start_m = point.cog_x_m + self.transition_cog_m[gait] - self.transition_cog_m[point.gait]
-            positions = start_m + (steps + 1) * self.step_length_m[gait](speed)
-            if point.scan is not None:
-                rows[g, :, 4], rows[g, :, 5] = terrain_ahead(point.scan, positions)
-            if self.reads_speed:
-                rows[g, :, 6] = speed_reading_mps(gait, speed)
+        n_steps = len(self._steps) + extra_steps
+        return np.stack([self._gait_rows(point, gait, n_steps, self._speed_mps(gait, speed_mps))
+                         for gait in self.layer.gaits])
+
+    def _gait_rows(self, point: DecisionPoint, gait: str, n_steps: int, speed_mps: float) -> np.ndarray:
+        """One gait's rows of :meth:`horizon_measurements` at ``speed_mps``: (n_steps, 6 or 7)."""
+        rows = np.full((n_steps, len(self.columns)), np.nan)
+        if gait == point.gait or self.typical_errors is None:
+            rows[:, :4] = self._last_errors.get(gait, point.errors)
+        else:
+            rows[:, :4] = errors_in_other_gait(point.errors, self.typical_errors[point.gait],
+                                               self.typical_errors[gait])
+        start_m = point.cog_x_m + self.transition_cog_m[gait] - self.transition_cog_m[point.gait]
+        positions = start_m + (np.arange(n_steps) + 1) * self.step_length_m[gait](speed_mps)
+        if point.scan is not None:
+            rows[:, 4], rows[:, 5] = terrain_ahead(point.scan, positions)
+        if self.reads_speed:
+            rows[:, 6] = speed_reading_mps(gait, speed_mps)
         return rows
 
     @property
@@ -300,26 +302,28 @@ class LocomotionPolicy:
         fits : bool
             :meth:`change_fits`: False where the other gaits' risk was set to 1.
         """
-        risk, measurements = self._forecast(point)
+        windows = self.commitment_steps()
+        measurements = self.horizon_measurements(point, max(windows))
+        risk = self._committed(self.forecast(measurements), windows)
         fits = self.change_fits(point)
         if not fits:
             risk[np.array(self.layer.gaits) != point.gait] = 1.0
         speed_risk = None
         if self.reads_speed and self.layer.speed_adjustment:
-            current = self.layer.gaits.index(point.gait)
-            speed_risk = np.array([self._forecast(point, speed)[0][current]
-                                   for speed in self.layer.speed_candidates_mps()])
+            speed_risk = np.array([self._risk_at(point, speed) for speed in self.layer.speed_candidates_mps()])
         return risk, speed_risk, measurements[:, :len(self._steps)], fits
 
-    def _forecast(self, point: DecisionPoint, speed_mps: float | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """The risk of every gait over steps 0..N (committed, with :attr:`commitment_m`), the gait in use at
-        ``speed_mps`` (v_n by default), and the measurements it was read from."""
+    def _risk_at(self, point: DecisionPoint, speed_mps: float) -> np.ndarray:
+        """The risk of the gait in use over steps 0..N at ``speed_mps`` (committed, with :attr:`commitment_m`):
+        its own rows only, read by every gait's CPTs and the row of its own kept."""
+        current = self.layer.gaits.index(point.gait)
         windows = self.commitment_steps(speed_mps)
-        measurements = self.horizon_measurements(point, max(windows), speed_mps)
-        risk = self.forecast(measurements)
-        if self.commitment_m is not None:
-            risk = committed_risk(risk, windows, len(self._steps))
-        return risk, measurements
+        rows = self._gait_rows(point, point.gait, len(self._steps) + max(windows), speed_mps)
+        return self._committed(self.forecast(rows), windows)[current]
+
+    def _committed(self, step_risk: np.ndarray, windows: list[int]) -> np.ndarray:
+        """The forecast as the layer decides on it: with :attr:`commitment_m` its committed risk, else itself."""
+        return step_risk if self.commitment_m is None else committed_risk(step_risk, windows, len(self._steps))
 
     def change_fits(self, point: DecisionPoint) -> bool:
         """True when a change of gait may begin here: its ground reads level.
