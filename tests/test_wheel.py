@@ -73,7 +73,7 @@ def test_installed_it_loads_the_bundled_model_a_course_and_a_campaign_from_anywh
         from learning.campaign import load_campaign_config
         model = falling_risk.default_model()
         print(json.dumps({"core": falling_risk.__file__, "source": model.cpt_source,
-                          "risk": model.risk([0.01, 0.005, 0.02, 0.05, 0.0, 0.0]),
+                          "risk": model.risk([0.01, 0.005, 0.02, 0.05, 0.0, 0.0, 0.04]),  # x7: 0.08 m/s
                           "goal_m": load_course("paper_experiment").goal_m,
                           "episodes": load_campaign_config("tiny").episodes}))
     """)
@@ -83,7 +83,7 @@ def test_installed_it_loads_the_bundled_model_a_course_and_a_campaign_from_anywh
     assert found["goal_m"] == 2.5 and found["episodes"] > 0
     import falling_risk  # the same model as the checkout's, to the last bit
 
-    assert found["risk"] == falling_risk.default_model().risk([0.01, 0.005, 0.02, 0.05, 0.0, 0.0])
+    assert found["risk"] == falling_risk.default_model().risk([0.01, 0.005, 0.02, 0.05, 0.0, 0.0, 0.04])
 
 
 def test_installed_the_command_line_runs_the_demo_and_lists_every_command(installed, tmp_path):
