@@ -122,13 +122,23 @@ def start_model(structure: NetworkStructure, train: pd.DataFrame, hand_set: Fall
     -------
     FallingRiskModel
         The start model of EM for ``structure``.
+
+    Raises
+    ------
+    InvalidTrainingDataError
+        If a factor has neither a label in ``train`` nor a measured parent.
     """
     if structure == hand_set.structure:
         return hand_set
     limits = limits or hand_set.limits
     states = most_probable_states(train, limits)
-    latent = {factor: states[next(p for p in structure.parents_of(factor) if p in structure.measured)]
-              for factor in structure.factors if factor not in train.columns}
+    latent = {}
+    for factor in (f for f in structure.factors if f not in train.columns):
+        measured = [p for p in structure.parents_of(factor) if p in structure.measured]
+        if not measured:
+            raise InvalidTrainingDataError(f"train: factor {factor} has no label and no measured parent to start "
+                                           "it from")
+        latent[factor] = states[measured[0]]
     return CPTEstimator(structure, limits, measured="readings").fit(train.assign(**latent)).model_
 
 

@@ -6,6 +6,7 @@ import pytest
 from learning_data import MODEL, STRUCTURE, flat_model, sampled_rows
 from random_models import random_measurements, random_model
 
+from falling_risk import NetworkStructure
 from falling_risk.network import conditional_true, node_states
 from learning.base import InvalidTrainingDataError
 from learning.em import SoftEvidenceEM
@@ -103,3 +104,19 @@ def test_on_random_structures_the_e_step_is_the_cores_risk(seed):
     rows = pd.DataFrame(x, columns=list(model.structure.measured)).assign(gait=gaits, Z=(core > 0.5).astype(int))
     em = SoftEvidenceEM(model, max_iterations=0).fit(rows)  # (random CPTs hold 0s and 1s: Z a possible label)
     assert np.allclose(np.exp(em.score_samples(rows.assign(Z=1))), core, atol=1e-12)
+
+
+def test_a_latent_factor_starts_as_its_measured_parent_and_one_without_is_refused():
+    from learning.pipeline import start_model
+    from learning.structure import with_speed_factor
+    from robot.episode.measurements import limits_with_speed
+
+    limits = limits_with_speed(MODEL.limits)
+    rows = sampled_rows(400, seed=2).assign(X7=lambda r: np.where(np.arange(len(r)) % 2, 0.07, 0.0))
+    start = start_model(with_speed_factor(MODEL.structure, "X7"), rows, MODEL, limits)
+    p_y4 = start.network.get_cpds("Y4").get_values()[1]  # Pr(Y4 = 1 | X7 = 0), Pr(Y4 = 1 | X7 = 1)
+    assert p_y4[0] < 0.1 < 0.9 < p_y4[1]
+    orphan = NetworkStructure(MODEL.structure.measured, (*MODEL.structure.factors, "Y4"),
+                              {**MODEL.structure.parents, "Y4": ("gait",), "Z": ("Y1", "Y2", "Y3", "Y4", "gait")})
+    with pytest.raises(InvalidTrainingDataError, match="factor Y4 has no label and no measured parent"):
+        start_model(orphan, rows, MODEL)
