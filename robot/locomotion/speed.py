@@ -3,8 +3,11 @@
 At every speed decision the three speeds v_n - dv, v_n, v_n + dv that lie in
 [v_b0 / 2, 3 v_b0 / 2] are scored by the reward of eq. 6 with the penalty of
 eq. 11, in which the predicted risk is shifted by C_v (v - v_b) / v_b
-(eq. 10), and the best one is kept (eq. 13-14); a tie holds the speed. Falling
-Risk itself is taken as unchanged by the speed, as the paper assumes.
+(eq. 10), and the best one is kept (eq. 13-14); a tie holds the speed.
+:meth:`SpeedAdjuster.adjust` takes Falling Risk as unchanged by the speed,
+as the paper assumes; the locomotion layer can instead score each speed on
+a risk of its own (:meth:`robot.locomotion.layer.LocomotionLayer.update`,
+``speed_risk``), for a model that reads the speed.
 
 The basis speed v_b follows the speed through the EMA of eq. 15-16. Eq. 15
 averages "delta v(k)": we read it, as its symbol says, as the speed step
