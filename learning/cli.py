@@ -21,7 +21,7 @@ from learning.campaign.conditions import bundled_campaigns
 from learning.campaign.labels import STEP
 from learning.campaign.runner import run_campaign
 from learning.online.runs import START_MODELS, online_runs
-from learning.pipeline import HORIZONS, evaluate, train
+from learning.pipeline import HORIZONS, against_best_sentence, evaluate, train
 from robot.episode.closed_loop import STRATEGIES
 
 
@@ -106,7 +106,8 @@ def _add_evaluate_arguments(parser: argparse.ArgumentParser) -> None:
 def _run_evaluate(args: argparse.Namespace) -> None:
     result = evaluate(load_model(args.model or DEFAULT_MODEL), args.episodes, args.trained_on, args.horizon)
     text = (f"{result['label']}: {result['episodes']} episodes, {result['rows']} rows, falls per gait "
-            f"{result['falls']}\n\n{markdown_table(result['scores'])}\n")
+            f"{result['falls']}\n\n{markdown_table(result['scores'])}\n\n"
+            f"{against_best_sentence(result['roc_auc against the best other'], 'the model')}\n")
     if args.out:
         Path(args.out).write_text(text, encoding="utf-8")
     print(text)

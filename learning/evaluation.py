@@ -6,7 +6,9 @@ log loss; the expected calibration error). :func:`lead_time` asks what a
 robot would get out of the risk: with an alarm threshold set so that it
 raises at most a given number of false alarms per minute of walking, how
 long before each fall the alarm comes. :func:`compare` puts both in one
-table, one row per model.
+table, one row per model. :func:`roc_auc_difference` says how sure a
+difference of two models' ROC-AUC is, with falls few and rows of one
+episode alike.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
+from scipy import sparse  # noqa: E402
 from sklearn.calibration import calibration_curve  # noqa: E402
 from sklearn.metrics import average_precision_score, brier_score_loss, log_loss, roc_auc_score  # noqa: E402
 
@@ -88,6 +91,114 @@ def classification_scores(y, p) -> dict[str, float]:
     return {"roc_auc": float(roc_auc_score(y, p)), "average_precision": float(average_precision_score(y, p)),
             "brier": float(brier_score_loss(y, p)), "log_loss": float(log_loss(y, np.clip(p, EPSILON, 1 - EPSILON))),
             "ece": expected_calibration_error(y, p)}
+
+
+@dataclass(frozen=True)
+class Difference:
+    """A difference of two scores with its bootstrap interval.
+
+    Parameters
+    ----------
+    value : float
+        The difference on the rows as they are.
+    low, high : float
+        The interval's bounds: quantiles of the difference over the resamples.
+    level : float
+        The interval's probability.
+    resamples : int
+        The resamples it was taken from (those with a fall and a non-fall).
+    """
+
+    value: float  #: the difference on the rows as they are
+    low: float  #: the interval's lower bound
+    high: float  #: the interval's upper bound
+    level: float  #: its probability
+    resamples: int  #: the resamples with both labels it was taken from
+
+
+def roc_auc_difference(y, p_a, p_b, groups, level: float = 0.9, n_resamples: int = 2000,
+                       seed: int = 0) -> Difference:
+    """ROC-AUC of risks ``p_a`` less that of ``p_b``, with a paired bootstrap interval over ``groups``.
+
+    The rows of one episode are alike and a fall ends it, so rows are not
+    independent draws: the resamples draw whole groups (episodes) with
+    replacement, the same groups for both models (paired), and weigh each
+    row by how often its group was drawn. With 63 falls among 2,000 test rows,
+    a ROC-AUC is uncertain by about 0.02, as much as the differences the
+    report compares.
+
+    Parameters
+    ----------
+    y : array_like of shape (n_rows,)
+        The labels: 1 for a fall, 0 for none; both must occur.
+    p_a, p_b : array_like of shape (n_rows,)
+        Two models' risks of the same rows.
+    groups : array_like of shape (n_rows,)
+        The group (episode) of each row.
+    level : float
+        The interval's probability, in (0, 1).
+    n_resamples : int
+        Bootstrap resamples; those drawing no fall (or only falls) are left out.
+    seed : int
+        Of the resampling.
+
+    Returns
+    -------
+    Difference
+
+    Raises
+    ------
+    ValueError
+        If the arrays differ in length, ``y`` holds one class, ``level`` is not in (0, 1), or fewer than two
+        groups hold a fall (or a non-fall).
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(1)
+    >>> episode = np.repeat(np.arange(40), 10)
+    >>> y = (rng.random(400) < 0.2).astype(int)
+    >>> good, noisy = y + rng.normal(0, 0.5, 400), y + rng.normal(0, 2.0, 400)
+    >>> d = roc_auc_difference(y, good, noisy, episode)
+    >>> bool(d.low > 0), bool(d.low < d.value < d.high)
+    (True, True)
+    """
+    y, p_a, p_b, groups = (np.asarray(a) for a in (y, p_a, p_b, groups))
+    if not len(y) == len(p_a) == len(p_b) == len(groups):
+        raise ValueError(f"y, p_a, p_b, groups: need one value per row, got lengths "
+                         f"{[len(y), len(p_a), len(p_b), len(groups)]}")
+    if len(np.unique(y)) != 2:
+        raise ValueError(f"y: needs both falls and non-falls, got only {np.unique(y).tolist()}")
+    if not 0 < level < 1:
+        raise ValueError(f"level: a probability in (0, 1), got {level!r}")
+    names, group = np.unique(groups, return_inverse=True)
+    falls = np.bincount(group, weights=y, minlength=len(names))
+    others = np.bincount(group, minlength=len(names)) - falls
+    if (falls > 0).sum() < 2 or (others > 0).sum() < 2:
+        raise ValueError(f"groups: {(falls > 0).sum()} hold a fall and {(others > 0).sum()} a non-fall; resampling "
+                         "them needs at least 2 of each")
+    drawn = np.random.default_rng(seed).multinomial(len(names), np.full(len(names), 1 / len(names)), n_resamples)
+    both = (drawn @ falls > 0) & (drawn @ others > 0)
+    differences = _resampled_roc_auc(y, p_a, group, drawn[both]) - _resampled_roc_auc(y, p_b, group, drawn[both])
+    low, high = np.quantile(differences, [(1 - level) / 2, (1 + level) / 2])
+    return Difference(float(roc_auc_score(y, p_a) - roc_auc_score(y, p_b)), float(low), float(high), level,
+                      int(both.sum()))
+
+
+def _resampled_roc_auc(y: np.ndarray, p: np.ndarray, group: np.ndarray, drawn: np.ndarray,
+                       chunk: int = 64) -> np.ndarray:
+    """ROC-AUC of ``p`` in each resample, a row of ``drawn`` (how often each group was drawn), ties counted
+    half: the Mann-Whitney statistic on the rows weighed by their group's draws, by risk level."""
+    levels, level = np.unique(p, return_inverse=True)
+    shape = (drawn.shape[1], len(levels))
+    falls = sparse.csr_matrix((y.astype(float), (group, level)), shape=shape)  # per group and risk level
+    others = sparse.csr_matrix((1.0 - y, (group, level)), shape=shape)
+    auc = []
+    for start in range(0, len(drawn), chunk):
+        weight = drawn[start:start + chunk].astype(float)
+        positive, negative = (falls.T @ weight.T).T, (others.T @ weight.T).T
+        below = np.cumsum(negative, axis=1) - negative  # non-falls at lower risk levels
+        auc.append((positive * (below + negative / 2)).sum(axis=1) / (positive.sum(axis=1) * negative.sum(axis=1)))
+    return np.concatenate(auc)
 
 
 def plot_calibration(curves: dict, path, n_bins: int = 10) -> None:

@@ -36,6 +36,7 @@ import pandas as pd
 import tomli_w
 from sklearn.ensemble import HistGradientBoostingClassifier
 from sklearn.linear_model import LogisticRegression
+from sklearn.metrics import roc_auc_score
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 
@@ -53,7 +54,7 @@ from learning.campaign.labels import STEP, split_by_episode, training_table
 from learning.cpt import CPTEstimator, marginal_pseudo_counts
 from learning.demand import stability_demand
 from learning.em import SoftEvidenceEM
-from learning.evaluation import compare, plot_calibration
+from learning.evaluation import compare, plot_calibration, roc_auc_difference
 from learning.structure import StructureSearch, with_speed_factor
 
 #: Horizons of the label Z: the time step k, or H [s]. The model written is fitted for the first: the risk of
@@ -315,7 +316,44 @@ def evaluate(model: FallingRiskModel, episodes_dir, trained_dir=None, horizon=No
     risks = {name: learner.predict_proba(rows)[:, 1] for name, learner in learners.items()}
     return {"label": label_of(horizon), "episodes": len(episodes), "rows": len(rows),
             "falls": rows.groupby("gait")["Z"].sum().astype(int).to_dict(),
-            "scores": compare(risks, rows, fall_times_s).round(4).reset_index().to_dict(orient="records")}
+            "scores": compare(risks, rows, fall_times_s).round(4).reset_index().to_dict(orient="records"),
+            "roc_auc against the best other": against_best(risks, rows, "model")}
+
+
+def against_best(risks: dict, rows: pd.DataFrame, name: str) -> dict:
+    """ROC-AUC of learner ``name`` less that of the best other, with its 90 % interval over the episodes.
+
+    Parameters
+    ----------
+    risks : dict of str to numpy.ndarray
+        Learner -> its risk of every row.
+    rows : pandas.DataFrame
+        The scored rows: ``Z`` and ``episode``.
+    name : str
+        The learner compared, a key of ``risks``.
+
+    Returns
+    -------
+    dict
+        ``other`` (the best other learner by ROC-AUC), ``difference`` and ``interval`` (90 %,
+        :func:`learning.evaluation.roc_auc_difference`), rounded to 4 decimals; the interval is the reason
+        there is none where fewer than two episodes fell.
+    """
+    y, groups = rows["Z"].to_numpy(), rows["episode"].to_numpy()
+    other = max((o for o in risks if o != name), key=lambda o: roc_auc_score(y, risks[o]))
+    try:
+        d = roc_auc_difference(y, risks[name], risks[other], groups)
+    except ValueError as error:
+        difference = roc_auc_score(y, risks[name]) - roc_auc_score(y, risks[other])
+        return {"other": other, "difference": round(difference, 4), "interval": f"none ({error})"}
+    return {"other": other, "difference": round(d.value, 4), "interval": [round(d.low, 4), round(d.high, 4)]}
+
+
+def against_best_sentence(gap: dict, name: str) -> str:
+    """:func:`against_best`'s result in a sentence, for a report."""
+    interval = gap["interval"] if isinstance(gap["interval"], str) else "[{:+.4f}, {:+.4f}]".format(*gap["interval"])
+    return (f"ROC-AUC of {name} less that of {gap['other']}, the best other: {gap['difference']:+.4f}, "
+            f"90 % interval {interval} over the episodes resampled (learning.evaluation.roc_auc_difference).")
 
 
 def label_of(horizon) -> str:
@@ -381,6 +419,7 @@ def _horizon(episodes, pushes: dict, split: dict, horizon, hand_set: FallingRisk
     if test["Z"].nunique() == 2:
         risks = {name: learner.predict_proba(test)[:, 1] for name, learner in learners.items()}
         entry["scores"] = compare(risks, test, fall_times_s).round(4).reset_index().to_dict(orient="records")
+        entry["roc_auc against the best other"] = against_best(risks, test, "learned network")
         plot_calibration({name: (test["Z"].to_numpy(), risk) for name, risk in risks.items()},
                          out / _calibration_png(_name(horizon)))
     else:
@@ -417,5 +456,7 @@ def _markdown(report: dict) -> str:
         if isinstance(entry["scores"], str):
             lines += [entry["scores"], ""]
         else:
-            lines += [markdown_table(entry["scores"]), "", f"![calibration]({_calibration_png(name)})", ""]
+            lines += [markdown_table(entry["scores"]), "",
+                      against_best_sentence(entry["roc_auc against the best other"], "the learned network"), "",
+                      f"![calibration]({_calibration_png(name)})", ""]
     return "\n".join(lines)

@@ -4,7 +4,15 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from learning.evaluation import classification_scores, expected_calibration_error, lead_time, plot_calibration
+from sklearn.metrics import roc_auc_score
+
+from learning.evaluation import (
+    classification_scores,
+    expected_calibration_error,
+    lead_time,
+    plot_calibration,
+    roc_auc_difference,
+)
 
 
 def test_a_calibrated_risk_scores_a_small_calibration_error_and_a_biased_one_does_not():
@@ -58,3 +66,47 @@ def test_the_calibration_plot_is_written(tmp_path):
     p = rng.random(1000)
     plot_calibration({"model": ((rng.random(1000) < p).astype(int), p)}, tmp_path / "calibration.png")
     assert (tmp_path / "calibration.png").stat().st_size > 1000
+
+
+def clustered_rows(seed=0, n_groups=60, rows_per_group=8):
+    """Groups of identical rows (label and both risks): the most alike that the steps of one episode can be."""
+    rng = np.random.default_rng(seed)
+    y = (rng.random(n_groups) < 0.3).astype(int)
+    p_a, p_b = y + rng.normal(0, 0.5, n_groups), y + rng.normal(0, 1.0, n_groups)
+    return (*(np.repeat(a, rows_per_group) for a in (y, p_a, p_b)), np.repeat(np.arange(n_groups), rows_per_group))
+
+
+def test_the_auc_difference_is_that_of_two_roc_auc_and_its_resamples_are_weighted_roc_auc():
+    y, p_a, p_b, group = clustered_rows()
+    p_a = np.round(p_a, 1)  # ties, as a network's few risk levels give
+    d = roc_auc_difference(y, p_a, p_b, group, n_resamples=300, seed=3)
+    assert d.value == pytest.approx(roc_auc_score(y, p_a) - roc_auc_score(y, p_b), abs=1e-12)
+    rng = np.random.default_rng(3)  # the same draws, by sklearn's weighted ROC-AUC
+    drawn = rng.multinomial(60, np.full(60, 1 / 60), 300)
+    reference = [roc_auc_score(y, p_a, sample_weight=w[group]) - roc_auc_score(y, p_b, sample_weight=w[group])
+                 for w in drawn if 0 < (w[group] * y).sum() < w[group].sum()]
+    assert d.resamples == len(reference)
+    assert (d.low, d.high) == pytest.approx(tuple(np.quantile(reference, [0.05, 0.95])), abs=1e-12)
+    same = roc_auc_difference(y, p_a, p_a, group)
+    assert same.value == same.low == same.high == 0.0
+
+
+def test_resampling_whole_groups_widens_the_interval_of_rows_that_are_not_independent():
+    y, p_a, p_b, group = clustered_rows(seed=1)
+    by_group = roc_auc_difference(y, p_a, p_b, group)
+    by_row = roc_auc_difference(y, p_a, p_b, np.arange(len(y)))
+    assert by_group.low < by_group.value < by_group.high
+    assert by_group.high - by_group.low > 2 * (by_row.high - by_row.low)  # 8 copies a group: sqrt(8) = 2.8
+
+
+def test_the_auc_difference_refuses_what_it_cannot_resample():
+    y, p_a, p_b, group = clustered_rows()
+    with pytest.raises(ValueError, match="one value per row"):
+        roc_auc_difference(y, p_a, p_b[:-1], group)
+    with pytest.raises(ValueError, match="both falls"):
+        roc_auc_difference(np.zeros_like(y), p_a, p_b, group)
+    with pytest.raises(ValueError, match="level"):
+        roc_auc_difference(y, p_a, p_b, group, level=1.0)
+    one_fall = np.r_[np.ones(8), np.zeros(len(y) - 8)].astype(int)  # one group of 60 holds every fall
+    with pytest.raises(ValueError, match="1 hold a fall"):
+        roc_auc_difference(one_fall, p_a, p_b, group)

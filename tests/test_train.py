@@ -47,6 +47,7 @@ def test_it_writes_the_model_its_report_and_the_config_it_came_from(trained):
     demand = report["horizons"]["step"]["stability demand"]  # a number, or why the validation episodes give none
     assert model.stability_demand == (demand if isinstance(demand, float) else None)
     assert "Stability demand D" in (out / "report.md").read_text()
+    assert "the best other" in (out / "report.md").read_text()
     assert "stability demand" not in report["horizons"]["1 s"]  # a model of 1 s is not read as committed
     assert CampaignConfig.from_toml(out / "campaign.toml").values == load_campaign_config("tiny_training").values
     text = (out / "report.md").read_text()
@@ -64,6 +65,12 @@ def test_every_horizon_is_scored_on_held_out_episodes_only(trained):
     assert report["horizons"]["step"]["rows"]["train"] < report["horizons"]["1 s"]["rows"]["train"] / 20
     scores = {row["model"]: row for row in report["horizons"]["1 s"]["scores"]}
     assert np.isfinite(scores["learned network"]["roc_auc"])
+    gap = report["horizons"]["1 s"]["roc_auc against the best other"]  # the best of the others, with its interval
+    best = max((name for name in scores if name != "learned network"), key=lambda name: scores[name]["roc_auc"])
+    assert gap["other"] == best
+    assert gap["difference"] == pytest.approx(scores["learned network"]["roc_auc"] - scores[best]["roc_auc"], abs=2e-4)
+    assert (gap["interval"].startswith("none (") if isinstance(gap["interval"], str)
+            else gap["interval"][0] <= gap["difference"] <= gap["interval"][1])
 
 
 def test_a_campaign_without_falls_is_refused_by_what_it_lacks(tmp_path):
@@ -80,6 +87,7 @@ def test_evaluate_scores_the_model_and_the_baselines_on_every_row_of_the_episode
     assert with_baselines["episodes"] == 12 and sum(with_baselines["falls"].values()) > 0
     names = [row["model"] for row in with_baselines["scores"]]
     assert names == ["model", "hand-set", "logistic", "boosting", "threshold"]
+    assert with_baselines["roc_auc against the best other"]["other"] in names[1:]
     alone = pipeline.evaluate(model, out / "episodes", horizon=1.0)
     assert [row["model"] for row in alone["scores"]] == ["model", "hand-set"]
     assert alone["scores"][:2] == with_baselines["scores"][:2]  # a fixed model's scores do not depend on the fit
