@@ -350,7 +350,19 @@ def against_best(risks: dict, rows: pd.DataFrame, name: str) -> dict:
 
 
 def against_best_sentence(gap: dict, name: str) -> str:
-    """:func:`against_best`'s result in a sentence, for a report."""
+    """:func:`against_best`'s result in a sentence, for a report.
+
+    Parameters
+    ----------
+    gap : dict
+        What :func:`against_best` returned.
+    name : str
+        How the sentence names the learner compared.
+
+    Returns
+    -------
+    str
+    """
     interval = gap["interval"] if isinstance(gap["interval"], str) else "[{:+.4f}, {:+.4f}]".format(*gap["interval"])
     return (f"ROC-AUC of {name} less that of {gap['other']}, the best other: {gap['difference']:+.4f}, "
             f"90 % interval {interval} over the episodes resampled (learning.evaluation.roc_auc_difference).")

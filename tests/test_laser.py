@@ -9,7 +9,7 @@ import pytest
 
 from robot.sim import body_spec as spec
 from robot.sim.course import load_course, paper_cushions
-from robot.sim.laser import LaserRangeFinder, sensor_pose, step_edges_x_m, terrain_ahead
+from robot.sim.laser import FOOT_LENGTH_M, LaserRangeFinder, Scan, sensor_pose, step_edges_x_m, terrain_ahead
 from robot.sim.terrain import Flat, RoughGround, Slope, Steps, Terrain, build_skeleton
 
 LASER_HEIGHT_M = spec.standing_height_m() - spec.HEAD.size_m[2] / 2  # the head's centre, standing
@@ -153,6 +153,133 @@ def test_a_shadow_too_wide_to_bridge_gives_nan():
     _, laser = _laser([Flat(1.0), Steps((0.3, -0.3), (0.3, 2.0))])  # a 0.3 m block hides what is behind it
     _, x6 = terrain_ahead(_scan_from(laser, 0.0), [0.5, 1.4])
     assert x6[0] < 0.01 and np.isnan(x6[1])
+
+
+def _terrain_ahead_loop(scan, positions_x_m, foot_length_m=FOOT_LENGTH_M, slope_window_m=2 * FOOT_LENGTH_M,
+                       smoothing_hits=5, max_gap_m=0.3, subtract_reading_errors=False):
+    """The reference: :func:`terrain_ahead` as it was before it was vectorised, one position at a time."""
+    positions = np.atleast_1d(np.asarray(positions_x_m, dtype=float))
+    hits = scan.hits_m
+    order = np.argsort(hits[:, 0], kind="stable")
+    x, z = hits[order, 0], hits[order, 2]
+    slope = np.full(positions.shape, np.nan)
+    step = np.full(positions.shape, np.nan)
+    if len(x) < max(3, smoothing_hits):
+        return slope, step
+    half = smoothing_hits // 2
+    padded = np.pad(z, half, mode="edge")
+    profile = np.median(np.lib.stride_tricks.sliding_window_view(padded, smoothing_hits), axis=1)
+    if subtract_reading_errors:
+        padded = np.pad(scan.hit_height_errors_m[order], half, mode="edge")
+        error = np.max(np.lib.stride_tricks.sliding_window_view(padded, smoothing_hits), axis=1)
+    else:
+        error = np.zeros_like(z)
+    gap_starts = x[:-1][np.diff(x) > max_gap_m]
+    gap_ends = x[1:][np.diff(x) > max_gap_m]
+
+    def covered(low, high):
+        return x[0] <= low and high <= x[-1] and not np.any((gap_starts < high) & (gap_ends > low))
+
+    def at(q):
+        j = min(int(np.searchsorted(x, q, side="right")) - 1, len(x) - 2)
+        return j if profile[j] <= profile[j + 1] else j + 1
+
+    for i, p in enumerate(positions):
+        low, high = p - foot_length_m / 2, p + foot_length_m / 2
+        if covered(low, high):
+            under_foot = np.append(np.flatnonzero((x >= low) & (x <= high)), [at(low), at(high)])
+            heights, errors = profile[under_foot], error[under_foot]
+            step[i] = max(0.0, np.max(heights - errors) - np.min(heights + errors))
+        low, high = p - slope_window_m / 2, p + slope_window_m / 2
+        if covered(low, high):
+            inside = (x >= low) & (x <= high)
+            if inside.sum() >= 3:
+                slope[i] = math.atan(np.polyfit(x[inside], z[inside], 1)[0])
+    return slope, step
+
+
+def _assert_as_the_loop(scan, positions, **options):
+    """:func:`terrain_ahead` gives the loop's x6 exactly and its x5 to 1e-12 rad, NaN where the loop's is."""
+    x5, x6 = terrain_ahead(scan, positions, **options)
+    loop_x5, loop_x6 = _terrain_ahead_loop(scan, positions, **options)
+    np.testing.assert_array_equal(x6, loop_x6, err_msg=str(options))
+    np.testing.assert_allclose(x5, loop_x5, rtol=0, atol=1e-12, err_msg=str(options))
+    return x5, x6
+
+
+def _random_segments(rng):
+    """Flat ground, then three of: a block (low steps, or one high enough to cast a shadow), cushions, a ramp."""
+    segments = [Flat(rng.uniform(0.2, 1.0))]
+    for kind in rng.choice(["steps", "rough", "slope"], 3):
+        if kind == "steps":
+            height = rng.choice([0.01, 0.05, 0.1, 0.3])
+            segments.append(Steps((height, -height), tuple(rng.uniform(0.1, 0.6, 2))))
+        elif kind == "rough":
+            segments.append(RoughGround(rng.uniform(0.3, 1.0), seed=int(rng.integers(1000))))
+        else:
+            segments.append(Slope(rng.uniform(0.0, 0.2), ramp_m=rng.uniform(0.3, 1.0), top_m=0.3, descend=True))
+    return segments + [Flat(3.0)]
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_terrain_ahead_gives_what_the_per_position_loop_gave(seed):
+    rng = np.random.default_rng(seed)
+    _, laser = _laser(_random_segments(rng), noise_std_m=rng.choice([0.0, 0.003]),
+                      accuracy_m=rng.choice([0.0, spec.LASER_ACCURACY_M]), seed=seed)
+    scan = laser.scan(sensor_pose([rng.uniform(-0.5, 1.0), 0.0, rng.uniform(0.5, 1.0)], rng.uniform(-0.1, 1.1)))
+    x = np.sort(scan.hits_m[:, 0])
+    max_gap_m = rng.uniform(0.05, 0.5)
+    gaps = np.flatnonzero(np.diff(x) > max_gap_m)
+    positions = np.concatenate([
+        rng.uniform(-1.0, 5.0, 20),  # behind the first hit and past the range too
+        x[-1] + rng.uniform(-0.2, 0.5, 4),  # about the last hit
+        (x[gaps] + x[gaps + 1]) / 2, x[gaps], x[gaps + 1],  # in and at the gaps
+        rng.choice(x, 4), rng.choice(x, 2) + FOOT_LENGTH_M / 2, [np.nan],  # on hits, a window's end on a hit
+    ])
+    assert np.any(np.isfinite(_assert_as_the_loop(scan, positions)[1]))  # the defaults
+    for smoothing_hits in (1, 3, 5, 9):
+        for subtract_reading_errors in (False, True):
+            _assert_as_the_loop(scan, positions, smoothing_hits=smoothing_hits, max_gap_m=max_gap_m,
+                                subtract_reading_errors=subtract_reading_errors,
+                                foot_length_m=rng.uniform(0.02, 0.3), slope_window_m=rng.uniform(0.05, 0.6))
+
+
+def _scan_of(hits_m, origin_m=(0.0, 0.0, 1.0), range_error_m=0.005):
+    """A scan whose finite readings hit exactly ``hits_m`` (n, 2: x, z), in that beam order, and a miss.
+
+    Its directions are the offsets from the origin and its ranges 1, so that
+    the hits are exact: an origin and hits on a binary grid stay on it.
+    """
+    origin = np.asarray(origin_m, dtype=float)
+    hits = np.array([[x, 0.0, z] for x, z in hits_m]).reshape(-1, 3)
+    directions = np.vstack([hits - origin, [1.0, 0.0, 0.0]])
+    return Scan(origin, directions, np.append(np.ones(len(hits)), np.nan), range_error_m)
+
+
+@pytest.mark.parametrize("n_hits", [0, 1, 2, 3, 4, 5, 8, 40])
+def test_few_hits_and_windows_ending_on_hits_give_what_the_loop_gave(n_hits):
+    rng = np.random.default_rng(n_hits)
+    grid_m = 1 / 64  # hits 0-2 grid steps apart, or 4 (a gap): ties, and windows that end on hits exactly
+    x = rng.permutation(np.cumsum(rng.choice([0, 1, 2, 4], n_hits, p=[0.2, 0.4, 0.3, 0.1]))) * grid_m
+    scan = _scan_of(np.column_stack([x, rng.integers(0, 8, n_hits) / 128]))
+    assert np.array_equal(np.sort(scan.hits_m[:, 0]), np.sort(x))
+    positions = np.arange(-4, 2 * x.max(initial=0) / grid_m + 5) * grid_m / 2
+    for smoothing_hits in (1, 3, 5, 7):
+        for subtract_reading_errors in (False, True):
+            x5, x6 = _assert_as_the_loop(scan, positions, foot_length_m=3 * grid_m, slope_window_m=4 * grid_m,
+                                         max_gap_m=3 * grid_m, smoothing_hits=smoothing_hits,
+                                         subtract_reading_errors=subtract_reading_errors)
+            if n_hits < max(3, smoothing_hits):
+                assert np.isnan(x5).all() and np.isnan(x6).all()
+
+
+def test_hits_at_one_x_fit_no_slope():
+    scan = _scan_of([(0.0, 0.0), (0.25, 0.0), (0.25, 0.01), (0.25, 0.02), (0.5, 0.0)])  # a 20 mm face at 0.25 m
+    x5, x6 = terrain_ahead(scan, [0.25], smoothing_hits=1)
+    assert np.isnan(x5[0]) and x6[0] == pytest.approx(0.02)
+    # the loop's np.polyfit gave a rank-deficient fit there, 0.02 rad: the mean height over twice the x of the face
+    with pytest.warns(np.exceptions.RankWarning):
+        assert _terrain_ahead_loop(scan, [0.25], smoothing_hits=1)[0][0] == pytest.approx(math.atan(0.01 / 0.5))
 
 
 CRAWL_HEAD = (0.55, 1.05)  # about the crawl's head: height [m] and the torso's 1.05 rad forward pitch

@@ -211,7 +211,9 @@ def terrain_ahead(
        hits within ``slope_window_m`` centred on p, positive uphill in +x.
     3. *No data.* Where a window is not covered by hits (beyond the last hit,
        or overlapping a gap wider than ``max_gap_m``), the value is NaN: the
-       Falling Risk core reads NaN as a sensor dropout, the worst case.
+       Falling Risk core reads NaN as a sensor dropout, the worst case. So
+       is x5 where its window holds fewer than three hits, or hits at one x
+       only (a vertical face, which has no gradient).
 
     The slope is measured against the world's horizontal, because the scan is
     in world coordinates (the simulator knows the sensor pose; a real robot
@@ -240,34 +242,40 @@ def terrain_ahead(
     if len(x) < max(3, smoothing_hits):
         return slope, step
     half = smoothing_hits // 2
-    padded = np.pad(z, half, mode="edge")
-    profile = np.median(np.lib.stride_tricks.sliding_window_view(padded, smoothing_hits), axis=1)
+    # each hit's smoothing_hits neighbours (n_hits, smoothing_hits), the first and the last hit repeated past the ends
+    neighbours = np.clip(np.arange(len(x))[:, None] + np.arange(-half, half + 1), 0, len(x) - 1)
+    profile = np.sort(z[neighbours], axis=1)[:, half]  # the median
     if subtract_reading_errors:  # a smoothed height is as uncertain as the least certain hit it was taken from
-        padded = np.pad(scan.hit_height_errors_m[order], half, mode="edge")
-        error = np.max(np.lib.stride_tricks.sliding_window_view(padded, smoothing_hits), axis=1)
+        error = np.max(scan.hit_height_errors_m[order][neighbours], axis=1)
     else:
         error = np.zeros_like(z)
-    gap_starts = x[:-1][np.diff(x) > max_gap_m]
-    gap_ends = x[1:][np.diff(x) > max_gap_m]
+    gaps = np.diff(x) > max_gap_m
+    gap_starts, gap_ends = x[:-1][gaps], x[1:][gaps]
 
-    def covered(low, high):
-        return x[0] <= low and high <= x[-1] and not np.any((gap_starts < high) & (gap_ends > low))
+    def covered(low, high):  # within the hits, and the first gap that ends past low starts at or past high
+        next_gap_start = np.append(gap_starts, np.inf)[np.searchsorted(gap_ends, low, side="right")]
+        return (x[0] <= low) & (high <= x[-1]) & (next_gap_start >= high)
+
+    def hits_in(low, high):  # the hits in [low, high] are x[first:stop]
+        return np.searchsorted(x, low, side="left"), np.searchsorted(x, high, side="right")
 
     def at(q):  # the index of the profile at q: the lower of the hits either side
-        j = min(int(np.searchsorted(x, q, side="right")) - 1, len(x) - 2)
-        return j if profile[j] <= profile[j + 1] else j + 1
+        j = np.clip(np.searchsorted(x, q, side="right") - 1, 0, len(x) - 2)
+        return np.where(profile[j] <= profile[j + 1], j, j + 1)
 
-    for i, p in enumerate(positions):
-        low, high = p - foot_length_m / 2, p + foot_length_m / 2
-        if covered(low, high):
-            under_foot = np.append(np.flatnonzero((x >= low) & (x <= high)), [at(low), at(high)])
-            heights, errors = profile[under_foot], error[under_foot]
-            step[i] = max(0.0, np.max(heights - errors) - np.min(heights + errors))
-        low, high = p - slope_window_m / 2, p + slope_window_m / 2
-        if covered(low, high):
-            inside = (x >= low) & (x <= high)
-            if inside.sum() >= 3:
-                slope[i] = math.atan(np.polyfit(x[inside], z[inside], 1)[0])
+    low, high = positions - foot_length_m / 2, positions + foot_length_m / 2
+    first, stop = hits_in(low, high)
+    ends = at(np.stack([low, high]))  # the profile at the foot's two ends, shape (2, n_positions)
+    lowest, highest = profile - error, profile + error  # where each smoothed height can be, at the extremes
+    top = np.maximum(_window_reduce(np.maximum, lowest, first, stop, -np.inf), lowest[ends].max(axis=0))
+    bottom = np.minimum(_window_reduce(np.minimum, highest, first, stop, np.inf), highest[ends].min(axis=0))
+    foot = covered(low, high)
+    step[foot] = np.maximum(0.0, top - bottom)[foot]
+    low, high = positions - slope_window_m / 2, positions + slope_window_m / 2
+    first, stop = hits_in(low, high)
+    fits = covered(low, high) & (stop - first >= 3)
+    fits[fits] = x[stop[fits] - 1] > x[first[fits]]  # the hits span some x
+    slope[fits] = np.arctan(_least_squares_gradients(x, z, first[fits], stop[fits]))
     return slope, step
 
 
@@ -318,6 +326,33 @@ def step_edges_x_m(scan: Scan, min_rise_m: float = 0.02, window_hits: int = 5, m
         else:
             edges.append(edge)
     return np.array(edges)
+
+
+def _window_reduce(ufunc, values: np.ndarray, starts: np.ndarray, stops: np.ndarray, empty: float) -> np.ndarray:
+    """``ufunc`` (``np.maximum``, ``np.minimum``) over ``values[start:stop]`` for each window; ``empty`` where none.
+
+    ``starts`` and ``stops`` are index arrays of one shape, each in 0..len(values); so is the result.
+    """
+    bounds = np.stack([starts.ravel(), stops.ravel()], axis=1).ravel()
+    reduced = ufunc.reduceat(np.append(values, empty), bounds)[::2].reshape(starts.shape)
+    return np.where(stops > starts, reduced, empty)
+
+
+def _least_squares_gradients(x: np.ndarray, z: np.ndarray, starts: np.ndarray, stops: np.ndarray) -> np.ndarray:
+    """The least-squares gradient dz/dx of the points ``starts[i]:stops[i]`` of each window i (not all at one x).
+
+    Each window's points are centred on their own means. Cumulative sums
+    about one reference for all windows would lose the digits that a window
+    a centimetre wide needs (1e-10 rad off there); the centred sums agree
+    with exact arithmetic to a few 1e-16, and with ``np.polyfit`` to within
+    its own rounding error (up to 6e-13 rad, on a riser's hits a few
+    millimetres apart in a window a centimetre wide).
+    """
+    counts = stops - starts
+    window = np.repeat(np.arange(len(counts)), counts)  # every window's points in a row: the window of each,
+    points = np.arange(counts.sum()) + np.repeat(starts - (np.cumsum(counts) - counts), counts)  # its index in x
+    dx, dz = (v[points] - (np.bincount(window, v[points], len(counts)) / counts)[window] for v in (x, z))
+    return np.bincount(window, dx * dz, len(counts)) / np.bincount(window, dx * dx, len(counts))
 
 
 def _sorted_hits(scan: Scan) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
