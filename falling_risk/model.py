@@ -12,11 +12,13 @@ from falling_risk.compiled import CompiledEvaluator
 from falling_risk.errors import InvalidMeasurementError, InvalidModelError
 from falling_risk.evidence import check_measurements, check_on_missing, raise_non_finite
 from falling_risk.limits import GaitLimits
-from falling_risk.network import build_network, check_network
+from falling_risk.network import build_network, check_network, conditional_true, node_states
 from falling_risk.structure import NetworkStructure
 
 #: The ``fall_horizon`` of a model of the risk of one step: Z = a fall during the time step k.
 STEP = "step"
+#: How far the normalised ``cpt_counts`` may lie from the CPTs they came with: a 6-digit network file's rounding.
+COUNTS_TOLERANCE = 1e-6
 
 
 class FallingRiskModel:
@@ -60,13 +62,23 @@ class FallingRiskModel:
         D, in (0, 1]: the risk the locomotion layer should compare this model's S with (eq. 11). A model learned
         for the risk of one step carries the D its training chose (:func:`learning.demand.stability_demand`).
         None (the default): Table I's D = 1/2, the hand-set model's.
+    cpt_counts : mapping of str to numpy.ndarray, optional
+        For a model learned from counts: per factor and the fall node, the Dirichlet posterior of its CPT, the
+        pseudo-counts of its prior plus the (expected) counts of its training rows, shaped
+        ``(*parent states, 2)`` with the parents in :meth:`NetworkStructure.parents_of` order, the gait's states
+        in :attr:`gaits` order and the node's own two states last; its columns, normalised, are the CPT (a
+        column of zeros, never seen and without prior, is uniform). An
+        online learner takes them as its prior (:class:`learning.online.OnlineEM`): a column seen in ten rows
+        moves with the next ten, one seen in ten thousand does not. None (the default): not known (the
+        hand-set model).
 
     Raises
     ------
     InvalidModelError
         If ``fall_horizon`` is none of its values, ``typical_readings`` is not one finite reading per gait and
-        measured node, ``stability_demand`` is not None or a number in (0, 1], the limits and the structure
-        disagree on the measured nodes, or
+        measured node, ``stability_demand`` is not None or a number in (0, 1], ``cpt_counts`` are not
+        non-negative finite counts of every table's shape that give its CPT, the limits and the structure disagree on the
+        measured nodes, or
         the network does not pass :func:`falling_risk.network.check_network`.
 
     Examples
@@ -89,6 +101,7 @@ class FallingRiskModel:
         fall_horizon: str | float | None = None,
         typical_readings: Mapping[str, Sequence[float]] | None = None,
         stability_demand: float | None = None,
+        cpt_counts: Mapping[str, np.ndarray] | None = None,
     ):
         if not is_fall_horizon(fall_horizon):
             raise InvalidModelError(f"fall_horizon: 'step', a positive number of seconds or None, got {fall_horizon!r}")
@@ -108,6 +121,7 @@ class FallingRiskModel:
         self.fall_horizon = fall_horizon
         self.typical_readings = typical_readings
         self.stability_demand = stability_demand
+        self.cpt_counts = cpt_counts
         self._evaluator = CompiledEvaluator(network, structure, limits)
 
     @classmethod
@@ -165,6 +179,41 @@ class FallingRiskModel:
             raise InvalidModelError(f"typical_readings: one finite reading per measured node {list(nodes)} for each "
                                     f"of the gaits {list(self.gaits)}, got {readings!r}")
         self._typical_readings = table
+
+    @property
+    def cpt_counts(self) -> dict[str, np.ndarray] | None:
+        """Per factor and the fall node, the Dirichlet posterior of its CPT (None: not known); set it to a
+        mapping or None."""
+        return self._cpt_counts
+
+    @cpt_counts.setter
+    def cpt_counts(self, counts: Mapping[str, np.ndarray] | None) -> None:
+        if counts is None:
+            self._cpt_counts = None
+            return
+        fitted = (*self.structure.factors, self.structure.fall)
+        if not isinstance(counts, Mapping) or set(counts) != set(fitted):
+            raise InvalidModelError(f"cpt_counts: one table of counts for each of {list(fitted)}, got "
+                                    f"{sorted(counts) if isinstance(counts, Mapping) else type(counts).__name__}")
+        states = node_states(self.structure, self.gaits)
+        checked = {}
+        for node in fitted:
+            parents = self.structure.parents_of(node)
+            shape = (*(len(states[parent]) for parent in parents), 2)
+            table = np.asarray(counts[node], dtype=float)
+            if table.shape != shape:
+                raise InvalidModelError(f"cpt_counts[{node!r}]: expected shape {shape} (parents {list(parents)}, "
+                                        f"then the node's 2 states), got {table.shape}")
+            if not (np.isfinite(table).all() and (table >= 0).all()):
+                raise InvalidModelError(f"cpt_counts[{node!r}]: the counts must be finite and non-negative")
+            total = table.sum(axis=-1)
+            given = np.divide(table[..., 1], total, out=np.full(total.shape, 0.5), where=total > 0)  # 0: uniform
+            worst = float(np.max(np.abs(given - conditional_true(self._network, node, parents, states))))
+            if worst > COUNTS_TOLERANCE:
+                raise InvalidModelError(f"cpt_counts[{node!r}]: the counts do not give the CPT of {node} (they are "
+                                        f"{worst:.2g} off it, more than {COUNTS_TOLERANCE:g}): counts of another model")
+            checked[node] = table
+        self._cpt_counts = checked
 
     @property
     def network(self):

@@ -4,8 +4,9 @@
 by pgmpy and reads back in pgmpy and in other BN tools; ``NAME.xmlbif``
 files written by earlier versions still load. ``NAME.json`` holds what those
 formats cannot: node roles, what each x_i measures with its unit, x_max per
-gait (and, for a learned model, the reading typical of each gait), where
-the CPTs come from, a format version, and the SHA-256 of the network file.
+gait (and, for a learned model, the reading typical of each gait and the
+counts its CPTs came from), where the CPTs come from, a format version, and
+the SHA-256 of the network file.
 
 Each file is written to a temporary file in the same folder and moved into
 place with ``os.replace``, so an interrupted save never leaves a half file in
@@ -33,6 +34,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Callable, NamedTuple
 
+import numpy as np
 from pgmpy.readwrite import BIFReader, BIFWriter, XMLBIFReader, XMLBIFWriter
 
 from falling_risk.errors import InvalidModelError
@@ -50,6 +52,7 @@ NETWORK_FORMATS = tuple(NETWORK_SUFFIXES)
 _METADATA_KEYS = (
     "format", "format_version", "network_file", "network_format", "network_sha256",
     "roles", "gaits", "measurements", "factor_meanings", "cpt_source", "fall_horizon", "stability_demand",
+    "cpt_counts",
 )
 
 
@@ -114,6 +117,7 @@ def save_model(model: FallingRiskModel, path, format: str = "xmlbif") -> Path:
         "cpt_source": model.cpt_source,
         "fall_horizon": model.fall_horizon,
         "stability_demand": model.stability_demand,
+        "cpt_counts": None if model.cpt_counts is None else {n: t.tolist() for n, t in model.cpt_counts.items()},
     }
     stem.parent.mkdir(parents=True, exist_ok=True)
     _atomic_write(network_path, text)
@@ -155,7 +159,8 @@ def reseal_model(path) -> Path:
     The network file is loaded with every check of :func:`load_model` except
     the hash (its parse, its CPTs, and its agreement with the metadata's
     roles, gaits and limits); then the metadata's ``network_sha256`` is
-    rewritten, atomically, as :func:`save_model` writes.
+    rewritten, atomically, as :func:`save_model` writes. Counts
+    (``cpt_counts``) that no longer give the edited CPTs are dropped.
 
     Parameters
     ----------
@@ -191,8 +196,11 @@ def reseal_model(path) -> Path:
     >>> round(load_model(folder / "m").risk([0.0] * 6)["biped"], 4)
     0.0267
     """
-    saved = _read(path, check_hash=False)
-    _atomic_write(saved.meta_path, _json_text({**saved.metadata, "network_sha256": _sha256(saved.text)}))
+    saved = _read(path, check_hash=False, stale_counts_ok=True)
+    metadata = {**saved.metadata, "network_sha256": _sha256(saved.text)}
+    if saved.model.cpt_counts is None:  # an edited CPT is no longer what its counts give: they go
+        metadata["cpt_counts"] = None
+    _atomic_write(saved.meta_path, _json_text(metadata))
     return saved.meta_path
 
 
@@ -203,8 +211,9 @@ class _Saved(NamedTuple):
     text: str
 
 
-def _read(path, check_hash: bool) -> _Saved:
-    """Load the model at ``path``; ``check_hash=False`` skips only the SHA-256 check."""
+def _read(path, check_hash: bool, stale_counts_ok: bool = False) -> _Saved:
+    """Load the model at ``path``; ``check_hash=False`` skips only the SHA-256 check, ``stale_counts_ok=True``
+    loads the model without its counts where they do not give its CPTs."""
     _, meta_path = _paths(path)
     metadata = _read_json(meta_path)
     meta = _Fields(metadata, meta_path)
@@ -224,6 +233,7 @@ def _read(path, check_hash: bool) -> _Saved:
     )
     sha256 = meta.value("network_sha256", "64 lowercase hexadecimal digits", _is_sha256)
     roles, limits, cpt_source, factor_meanings, typical_readings = _read_metadata(meta)
+    cpt_counts = _read_counts(meta)
     fall_horizon = meta.data.get("fall_horizon")  # optional: files written before 2026-12-24 have none
     if not is_fall_horizon(fall_horizon):
         raise InvalidModelError(f"{meta_path}: 'fall_horizon' must be \"step\", a positive number of seconds "
@@ -251,6 +261,11 @@ def _read(path, check_hash: bool) -> _Saved:
             network, structure, limits, cpt_source=cpt_source, factor_meanings=factor_meanings,
             fall_horizon=fall_horizon, typical_readings=typical_readings, stability_demand=stability_demand,
         )
+        try:
+            model.cpt_counts = cpt_counts
+        except InvalidModelError:
+            if not stale_counts_ok:
+                raise
     return _Saved(model, metadata, meta_path, text)
 
 
@@ -312,6 +327,26 @@ def _read_metadata(meta: "_Fields"):
     cpt_source = meta.value("cpt_source", _TEXT, _is_text)
     return (structure_roles, GaitLimits(tuple(measurements), x_max), cpt_source, factor_meanings,
             typical if described else None)
+
+
+def _read_counts(meta: "_Fields") -> dict | None:
+    """``cpt_counts`` (optional: files written before 2026-12-24 have none), as arrays; the model checks them."""
+    counts = meta.data.get("cpt_counts")
+    if counts is None:
+        return None
+    if not isinstance(counts, dict):
+        raise InvalidModelError(f"{meta.file}: 'cpt_counts' must be null or an object of node -> nested lists of "
+                                f"counts, got {_shown(counts)}")
+    tables = {}
+    for node, table in counts.items():
+        try:
+            tables[node] = np.asarray(table, dtype=float) if isinstance(table, list) else None
+        except (TypeError, ValueError):  # ragged, or not numbers
+            tables[node] = None
+        if tables[node] is None:
+            raise InvalidModelError(f"{meta.file}: 'cpt_counts.{node}' must be nested lists of numbers, one level "
+                                    f"per parent and one for the node's 2 states, got {_shown(table)}")
+    return tables
 
 
 def _paths(path) -> tuple[Path, Path]:

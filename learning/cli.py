@@ -141,7 +141,8 @@ def _add_online_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--first-seed", type=int, default=1000, help="the first run's seed; run i has it plus i")
     parser.add_argument("--prior-rows", type=positive_float, default=None,
                         help="the start model's weight: its tables count as this many rows per parent "
-                             "configuration (default: 100, and 2 for the uniform start)")
+                             "configuration (default: the learned start's own counts, 100 rows for the hand-set "
+                             "start, 2 for the uniform one)")
     parser.add_argument("--forgetting", type=_forgetting_factor, default=1.0,
                         help="per labelled row, the factor by which older counts weigh less, in (0, 1] "
                              "(1: nothing forgotten)")

@@ -273,7 +273,8 @@ class CPTEstimator(NetworkEstimator):
 
     @property
     def model_(self) -> FallingRiskModel:
-        """A :class:`FallingRiskModel` with the fitted factor and fall CPTs (``cpt_source`` ``"learned"``).
+        """A :class:`FallingRiskModel` with the fitted factor and fall CPTs (``cpt_source`` ``"learned"``), and
+        their counts plus pseudo-counts as its ``cpt_counts`` (the Dirichlet posterior).
 
         The roots keep the uniform priors of :func:`falling_risk.network.build_network`
         (eq. 2 sets every X marginal and the gait is observed), so their
@@ -283,7 +284,10 @@ class CPTEstimator(NetworkEstimator):
         """
         check_is_fitted(self, "counts_")
         if self._model is None:
-            self._model = FallingRiskModel.from_tables(self.structure, self.limits, self.p_true(), cpt_source="learned")
+            fitted = (*self.structure.factors, self.structure.fall)
+            self._model = FallingRiskModel.from_tables(
+                self.structure, self.limits, self.p_true(), cpt_source="learned",
+                cpt_counts={node: self.counts_[node] + self.prior_counts_[node] for node in fitted})
         return self._model
 
 

@@ -64,7 +64,9 @@ class SoftEvidenceEM(NetworkEstimator):
     Attributes
     ----------
     model_ : FallingRiskModel
-        The fitted model.
+        The fitted model. Its :attr:`~falling_risk.FallingRiskModel.cpt_counts` are the Dirichlet posterior
+        its tables came from: the prior plus the expected counts of the rows under the tables before
+        (None when EM ran no iteration and the tables are the start's).
     log_likelihood_ : list of float
         Mean log-likelihood per row of each model EM went through, the start first.
     n_iterations_ : int
@@ -120,16 +122,19 @@ class SoftEvidenceEM(NetworkEstimator):
         data = e_step.encode(rows)
         tables = e_step.tables(self.start)
         self.log_likelihood_ = []
+        posterior = None  # the Dirichlet posterior the tables came from: none while they are the start's
         for iteration in range(self.max_iterations + 1):
             counts, log_likelihood = e_step.expected_counts(data, tables)
             self.log_likelihood_.append(log_likelihood / data["n_rows"])
             converged = iteration > 0 and self.log_likelihood_[-1] - self.log_likelihood_[-2] < float(self.tolerance)
             if converged or iteration == self.max_iterations:
                 break
-            tables = {node: conditional(counts[node] + prior[node]) for node in e_step.fitted}
+            posterior = {node: counts[node] + prior[node] for node in e_step.fitted}
+            tables = {node: conditional(posterior[node]) for node in e_step.fitted}
         self.n_iterations_ = iteration
         self.model_ = FallingRiskModel.from_tables(
-            structure, limits, {node: tables[node][..., 1] for node in e_step.fitted}, cpt_source="learned")
+            structure, limits, {node: tables[node][..., 1] for node in e_step.fitted}, cpt_source="learned",
+            cpt_counts=posterior)
         return self
 
     def score_samples(self, rows: pd.DataFrame) -> np.ndarray:

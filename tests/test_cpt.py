@@ -287,3 +287,10 @@ def test_readings_are_counted_as_their_most_probable_states():
         np.testing.assert_array_equal(fitted.counts_[node], states.counts_[node])
     with pytest.raises(InvalidTrainingDataError, match=r"column 'X4': reading nan at row 7"):
         fitted.partial_fit(readings.assign(X4=readings["X4"].where(readings.index != 7)))
+
+
+def test_the_counted_model_carries_its_counts_plus_pseudo_counts(rows):
+    structure = NetworkStructure.paper()
+    estimator = CPTEstimator(structure, LIMITS, prior="dirichlet", pseudo_counts=1.5).fit(rows)
+    for node in (*structure.factors, structure.fall):
+        np.testing.assert_array_equal(estimator.model_.cpt_counts[node], estimator.counts_[node] + 1.5)

@@ -120,3 +120,16 @@ def test_a_latent_factor_starts_as_its_measured_parent_and_one_without_is_refuse
                               {**MODEL.structure.parents, "Y4": ("gait",), "Z": ("Y1", "Y2", "Y3", "Y4", "gait")})
     with pytest.raises(InvalidTrainingDataError, match="factor Y4 has no label and no measured parent"):
         start_model(orphan, rows, MODEL)
+
+
+def test_the_fitted_model_carries_the_dirichlet_posterior_its_tables_came_from():
+    rows = sampled_rows(800, seed=3).drop(columns=list(STRUCTURE.factors))  # latent factors: expected counts
+    em = SoftEvidenceEM(flat_model(), prior="dirichlet", pseudo_counts=0.5, max_iterations=4).fit(rows)
+    counts = em.model_.cpt_counts
+    for node in (*STRUCTURE.factors, STRUCTURE.fall):
+        np.testing.assert_allclose(counts[node][..., 1] / counts[node].sum(axis=-1), p_true(em.model_, node),
+                                   atol=1e-12)
+        assert counts[node].sum() == pytest.approx(len(rows) + 0.5 * counts[node].size, rel=1e-12), node  # each row once
+    again = SoftEvidenceEM(em.model_, prior="dirichlet", pseudo_counts=0.5, max_iterations=1).fit(rows)
+    assert not np.allclose(again.model_.cpt_counts["Z"], counts["Z"])  # the next E-step's counts, not the start's
+    assert SoftEvidenceEM(MODEL, max_iterations=0).fit(rows).model_.cpt_counts is None  # the start's tables

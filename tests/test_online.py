@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from sklearn.metrics import roc_auc_score
 
-from falling_risk import GaitLimits, Measurement, NetworkStructure, paper_model
+from falling_risk import GaitLimits, Measurement, NetworkStructure, load_model, paper_model, save_model
 from falling_risk.errors import InvalidModelError
 from falling_risk.network import conditional_true, node_states
 from learning.base import InvalidTrainingDataError, most_probable_states
@@ -173,6 +173,37 @@ def test_the_learned_models_mean_what_the_start_model_means():
     for model in (learner.model, resumed.model):
         assert model.meaning == start.meaning and model.stability_demand == 0.1
     assert resumed.model.risk([0.01] * 6) == pytest.approx(learner.model.risk([0.01] * 6), abs=1e-15)
+
+
+def test_a_start_with_counts_is_its_own_prior_and_an_online_model_goes_on_from_its_counts(tmp_path):
+    start = OnlineEM(MODEL, prior_rows=20.0)
+    start.step(observed_rows(MODEL, 400, seed=6))
+    saved = start.model  # carries its counts plus its prior
+    for node in start.counts.fitted:
+        np.testing.assert_array_equal(saved.cpt_counts[node], start.counts.counts[node] + start.counts.prior[node])
+    save_model(saved, tmp_path / "m")
+    from_file = OnlineEM(load_model(tmp_path / "m"))  # prior_rows None: the file's counts
+    for node in start.counts.fitted:
+        np.testing.assert_array_equal(from_file.counts.prior[node], saved.cpt_counts[node])
+    more = observed_rows(MODEL, 300, seed=7)
+    start.step(more)
+    from_file.step(more)  # the same step as the learner that wrote the file
+    for node in start.counts.fitted:
+        np.testing.assert_allclose(from_file.counts.p_true()[node], start.counts.p_true()[node], rtol=0, atol=1e-12)
+    assert OnlineEM(MODEL).counts.prior["Z"].sum(axis=-1) == pytest.approx(100.0)  # no counts: 100 rows a column
+
+
+def test_a_table_column_seen_in_few_rows_moves_further_than_one_seen_in_many():
+    tables = OnlineEM(MODEL).counts.p_true()
+    world = observed_rows(shifted_model(), 500, seed=8)
+    moved = []
+    for rows_per_column in (10.0, 1000.0):
+        start = paper_model()
+        start.cpt_counts = {node: np.stack([1 - p, p], axis=-1) * rows_per_column for node, p in tables.items()}
+        learner = OnlineEM(start)
+        learner.step(world)
+        moved.append(np.abs(learner.counts.p_true()["Z"] - tables["Z"]).max())
+    assert moved[0] > 10 * moved[1]
 
 
 def test_a_nan_reading_is_refused_by_name_and_not_counted():

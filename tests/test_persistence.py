@@ -356,3 +356,68 @@ def test_a_model_refuses_typical_readings_that_are_not_one_per_gait_and_node(rea
     with pytest.raises(InvalidModelError, match="typical_readings: one finite reading per measured node"):
         model.typical_readings = readings
     assert model.typical_readings is None
+
+
+def counts_of(model, rows_per_column=40.0, seed=0):
+    """Dirichlet counts that give ``model``'s CPTs: each column's probabilities times a random count of rows."""
+    from falling_risk.network import conditional_true, node_states
+
+    rng = np.random.default_rng(seed)
+    states = node_states(model.structure, model.gaits)
+    counts = {}
+    for node in (*model.structure.factors, model.structure.fall):
+        p = conditional_true(model.network, node, model.structure.parents_of(node), states)
+        counts[node] = np.stack([1 - p, p], axis=-1) * rng.uniform(1, rows_per_column, p.shape)[..., None]
+    return counts
+
+
+def test_cpt_counts_read_back_exactly_and_older_files_have_none(tmp_path):
+    model = paper_model()
+    assert model.cpt_counts is None  # the hand-set model: no counts
+    model.cpt_counts = counts_of(model)
+    save_model(model, tmp_path / "m")
+    loaded = load_model(tmp_path / "m").cpt_counts
+    assert set(loaded) == {"Y1", "Y2", "Y3", "Z"}
+    for node, table in model.cpt_counts.items():
+        np.testing.assert_array_equal(loaded[node], table)
+    edit_metadata(tmp_path / "m.json", lambda data: data.pop("cpt_counts"))  # as written before 2026-12-24
+    assert load_model(tmp_path / "m").cpt_counts is None
+    save_model(paper_model(), tmp_path / "h")
+    assert json.loads((tmp_path / "h.json").read_text())["cpt_counts"] is None
+
+
+def _counts_edit(edit):
+    def apply(data):
+        edit(data["cpt_counts"])
+    return apply
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda counts: counts.update({"Z": "many"}), r"'cpt_counts\.Z' must be nested lists of numbers"),
+    (lambda counts: counts["Y1"].__setitem__(0, [[1.0, 2.0]]), r"'cpt_counts\.Y1' must be nested lists of numbers"),
+    (lambda counts: counts.pop("Y2"), r"one table of counts for each of \['Y1', 'Y2', 'Y3', 'Z'\]"),
+    (lambda counts: counts.update({"Y3": [[1.0, 2.0]]}), r"cpt_counts\['Y3'\]: expected shape \(2, 2, 2\) \(parents \['X5', 'X6'\]"),
+    (lambda counts: counts["Z"][0][0][0].__setitem__(0, [-1.0, 2.0]), "finite and non-negative"),
+    (lambda counts: counts["Z"][0][0][0].__setitem__(0, [1.0, 1.0]), "do not give the CPT of Z"),
+])
+def test_bad_cpt_counts_are_named(tmp_path, edit, message):
+    model = paper_model()
+    model.cpt_counts = counts_of(model)
+    save_model(model, tmp_path / "m")
+    edit_metadata(tmp_path / "m.json", _counts_edit(edit))
+    with pytest.raises(InvalidModelError, match=message):
+        load_model(tmp_path / "m")
+
+
+def test_reseal_drops_the_counts_of_an_edited_cpt_and_keeps_those_of_an_unchanged_one(tmp_path):
+    model = paper_model()
+    model.cpt_counts = counts_of(model)
+    save_model(model, tmp_path / "m")
+    network = tmp_path / "m.bifxml"
+    network.write_text(network.read_text().replace("<TABLE>", "<TABLE> ", 1))  # the same CPTs, other text
+    reseal_model(tmp_path / "m")
+    assert load_model(tmp_path / "m").cpt_counts is not None
+    network.write_text(network.read_text().replace("0.99 0.01", "0.98 0.02", 1))  # Y1's leak, as another tool
+    reseal_model(tmp_path / "m")
+    resealed = load_model(tmp_path / "m")
+    assert resealed.cpt_counts is None and json.loads((tmp_path / "m.json").read_text())["cpt_counts"] is None

@@ -178,7 +178,8 @@ class StreamingCounts:
 
     def model(self, limits: GaitLimits, cpt_source: str = "learned online",
               meaning: dict | None = None) -> FallingRiskModel:
-        """A :class:`FallingRiskModel` of the tables now (about 2 ms: a pgmpy network and its compiled evaluator).
+        """A :class:`FallingRiskModel` of the tables now (about 2 ms: a pgmpy network and its compiled evaluator),
+        with the counts plus the prior as its ``cpt_counts``.
 
         Parameters
         ----------
@@ -196,8 +197,9 @@ class StreamingCounts:
         """
         if tuple(limits.gaits) != self.gaits:
             raise ValueError(f"limits: gaits {list(limits.gaits)} are not the counts' {list(self.gaits)}")
-        return FallingRiskModel.from_tables(self.structure, limits, self.p_true(), cpt_source=cpt_source,
-                                            **(meaning or {}))
+        return FallingRiskModel.from_tables(
+            self.structure, limits, self.p_true(), cpt_source=cpt_source, **(meaning or {}),
+            cpt_counts={node: self.counts[node] + self.prior[node] for node in self.fitted})
 
     # --- checks and forgetting ------------------------------------------------------------------------
     def _checked_states(self, states) -> np.ndarray:

@@ -11,10 +11,14 @@ statistics move towards the batch's by a step of m / (m + lambda**m N),
 for m new rows and N rows counted before, so the step shrinks as 1 / N
 when nothing is forgotten and stays near 1 - lambda**m when lambda < 1.
 
-The prior is the start model's tables times ``prior_rows`` per parent
-configuration: it anchors what each factor means (with Y latent, swapping a
-factor's two states fits the falls equally well, :mod:`learning.em`), and it
-is never forgotten.
+The prior is the start model's own counts, the Dirichlet posterior of its
+training (:attr:`~falling_risk.FallingRiskModel.cpt_counts`), where it has
+them: a table column seen in few training rows then moves with few new ones,
+one seen in thousands holds. A start without counts (the hand-set model)
+weighs its tables as ``prior_rows`` rows in every parent configuration. The
+prior anchors what each factor means (with Y latent, swapping a factor's two
+states fits the falls equally well, :mod:`learning.em`), and it is never
+forgotten.
 """
 
 from __future__ import annotations
@@ -27,6 +31,9 @@ from learning.cpt import conditional
 from learning.em import _EStep
 from learning.online.counts import StreamingCounts
 
+#: The weight [rows per parent configuration] of a start model's tables that has no counts of its own.
+PRIOR_ROWS = 100.0
+
 
 class OnlineEM:
     """Update a model's factor and fall CPTs batch by batch from rows of (readings, gait, Z).
@@ -36,8 +43,10 @@ class OnlineEM:
     start : FallingRiskModel
         The model to start from (offline-learned or hand-set); it gives the
         structure, the x_max table and the prior.
-    prior_rows : float, default 100
-        The start model's weight: its tables count as this many rows in every parent configuration.
+    prior_rows : float, optional
+        The start model's weight: its tables count as this many rows in every parent configuration. None (the
+        default): its own :attr:`~falling_risk.FallingRiskModel.cpt_counts`, or :data:`PRIOR_ROWS` rows
+        where it has none.
     forgetting : float, default 1.0
         lambda of :class:`StreamingCounts`, per row.
     chunk_rows : int, default 1024
@@ -67,14 +76,18 @@ class OnlineEM:
     True
     """
 
-    def __init__(self, start: FallingRiskModel, prior_rows: float = 100.0, forgetting: float = 1.0,
+    def __init__(self, start: FallingRiskModel, prior_rows: float | None = None, forgetting: float = 1.0,
                  chunk_rows: int = 1024):
-        if not (isinstance(prior_rows, (int, float)) and np.isfinite(prior_rows) and prior_rows > 0):
-            raise ValueError(f"prior_rows: a positive number, got {prior_rows!r}")
+        if prior_rows is not None and not (isinstance(prior_rows, (int, float)) and np.isfinite(prior_rows)
+                                           and prior_rows > 0):
+            raise ValueError(f"prior_rows: a positive number or None (the start's own counts), got {prior_rows!r}")
         structure, limits = start.structure, start.limits
         self._e_step = _EStep(structure, limits, int(chunk_rows))
         self._tables = self._e_step.tables(start)  # the E-step's tables until the first step
-        prior = {node: prior_rows * table for node, table in self._tables.items()}
+        if prior_rows is None and start.cpt_counts is not None:
+            prior = dict(start.cpt_counts)
+        else:
+            prior = {node: (prior_rows or PRIOR_ROWS) * table for node, table in self._tables.items()}
         self.counts = StreamingCounts(structure, limits.gaits, prior=prior, forgetting=forgetting)
         self.start = start
         self.log_likelihood: list[float] = []

@@ -38,10 +38,12 @@ from robot.episode.runner import Episode, run_episode
 
 #: --start -> the model the first run decides on.
 START_MODELS = ("learned", "hand-set", "uniform")
-#: Per start, how many rows per parent configuration its tables weigh as the prior of :class:`OnlineEM`. The
-#: uniform start knows nothing but which state of each node means "present": at 100 rows a column it would hold
-#: every table near 1/2 for hundreds of falls, so it weighs as little as a Laplace prior.
-PRIOR_ROWS = {"learned": 100.0, "hand-set": 100.0, "uniform": 2.0}
+#: Per start, how many rows per parent configuration its tables weigh as the prior of :class:`OnlineEM`; None:
+#: its own counts (:attr:`~falling_risk.FallingRiskModel.cpt_counts`, the Dirichlet posterior of its training),
+#: or 100 rows where it has none. The uniform start knows nothing but which state of each node means "present":
+#: at 100 rows a column it would hold every table near 1/2 for hundreds of falls, so it weighs as little as a
+#: Laplace prior.
+PRIOR_ROWS = {"learned": None, "hand-set": 100.0, "uniform": 2.0}
 #: How far the uniform start leans each table towards its factor (or the fall) being present where its parents
 #: are: with every table at exactly 1/2, EM cannot tell a factor's two states apart and never moves them.
 UNIFORM_TILT = 0.05
