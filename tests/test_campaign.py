@@ -79,6 +79,24 @@ def test_rough_ground_is_foam_by_its_probability_and_other_draws_stay():
     assert boxes[0].boxes_m().tolist() == boxes[1].boxes_m().tolist()  # the same boxes, of foam
 
 
+def test_with_same_distance_a_slower_gait_walks_longer_and_other_draws_stay():
+    config = load_campaign_config("default")
+    same = config.updated({"same_distance": True})
+    ratio = sum(config.values["speed.biped_mps"]) / sum(config.values["speed.quadruped_mps"])  # mean speeds
+    for i in range(40):
+        before, after = episode_conditions(config, i), episode_conditions(same, i)
+        assert before.duration_s == config.values["duration_s"]
+        assert after.duration_s == pytest.approx(before.duration_s * (ratio if after.gait == "quadruped" else 1.0),
+                                                 abs=1e-3)
+        assert (after.course, after.gait, after.speed, after.pushes) == (before.course, before.gait, before.speed,
+                                                                        before.pushes)
+    crawl_only = config.updated({"same_distance": True, "gait": {"quadruped": 1.0}})
+    assert episode_conditions(crawl_only, 0).duration_s == config.values["duration_s"]  # the fastest gait drawn
+    stored = dict(same.values)
+    del stored["same_distance"]  # a campaign made before the key: every episode lasted duration_s
+    assert CampaignConfig.from_stored(stored).values["same_distance"] is False
+
+
 @pytest.mark.slow
 def test_the_tiny_campaign_draws_every_terrain_both_gaits_speed_changes_and_pushes():
     drawn = [episode_conditions(SHORT, i) for i in range(SHORT.episodes)]
@@ -100,6 +118,7 @@ def test_the_tiny_campaign_draws_every_terrain_both_gaits_speed_changes_and_push
     ({"speed.quadruped_mps": [0.02, 0.3]}, "speed.quadruped_mps: the quadruped walker takes at most 0.05 m/s"),
     ({"pushes.body": "tail"}, "pushes.body: no body 'tail' on the robot"),
     ({"course.rough.soft_probability": 1.5}, "course.rough.soft_probability"),
+    ({"same_distance": "yes"}, "same_distance: expected true or false, got 'yes'"),
 ])
 def test_a_bad_config_is_refused_naming_the_key(change, message):
     with pytest.raises(InvalidCampaignError) as error:
