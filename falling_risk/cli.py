@@ -315,6 +315,27 @@ def non_negative_float(text: str) -> float:
     return value
 
 
+def fraction(one_allowed: bool):
+    """argparse type factory: a number in (0, 1], or in (0, 1) when 1 is not ``one_allowed``.
+
+    Parameters
+    ----------
+    one_allowed : bool
+        Whether 1 itself is accepted.
+
+    Returns
+    -------
+    callable
+        The argparse type: text -> float, raising ``argparse.ArgumentTypeError`` outside the interval.
+    """
+    def parse(text: str) -> float:
+        value = positive_float(text)
+        if value > 1 or (value == 1 and not one_allowed):
+            raise argparse.ArgumentTypeError(f"expected a number in (0, 1{']' if one_allowed else ')'}, got {text}")
+        return value
+    return parse
+
+
 def positive_float(text: str) -> float:
     """argparse type: a finite number > 0.
 

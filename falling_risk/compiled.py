@@ -56,8 +56,26 @@ def _mobius(table: np.ndarray) -> np.ndarray:
     return coef
 
 
-def _gait_first(table: np.ndarray, parents: tuple[str, ...], gait: str, n_gaits: int):
-    """Move the gait axis first, or add a broadcast gait axis if the node has none."""
+def gait_axis_first(table: np.ndarray, parents: tuple[str, ...], gait: str, n_gaits: int):
+    """Move the gait axis first, or add a broadcast gait axis if the node has none.
+
+    Parameters
+    ----------
+    table : numpy.ndarray
+        A table over ``parents`` (and possibly more axes after them).
+    parents : tuple of str
+        The node's parents, in the order of the table's first axes.
+    gait : str
+        The gait node's name.
+    n_gaits : int
+
+    Returns
+    -------
+    table : numpy.ndarray
+        Shape (n_gaits, *the other parents' axes, ...).
+    others : tuple of str
+        The parents but the gait, in order.
+    """
     if gait in parents:
         return np.moveaxis(table, parents.index(gait), 0), tuple(p for p in parents if p != gait)
     return np.broadcast_to(table, (n_gaits, *table.shape)), parents
@@ -154,7 +172,7 @@ class CompiledEvaluator:
         p_true = {}  # factor -> (X parents, table over (gait, *X parents))
         for node in (*structure.factors, structure.fall):
             parents = structure.parents_of(node)
-            table, others = _gait_first(
+            table, others = gait_axis_first(
                 conditional_true(network, node, parents, states), parents, structure.gait, n_gaits
             )
             p_true[node] = (others, table)

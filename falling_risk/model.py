@@ -13,6 +13,7 @@ from falling_risk.errors import InvalidMeasurementError, InvalidModelError
 from falling_risk.evidence import check_measurements, check_on_missing, raise_non_finite
 from falling_risk.limits import GaitLimits
 from falling_risk.network import build_network, check_network, conditional_true, node_states
+from falling_risk.posterior import RiskInterval, RiskPosterior, draw_quantiles
 from falling_risk.structure import NetworkStructure
 
 #: The ``fall_horizon`` of a model of the risk of one step: Z = a fall during the time step k.
@@ -188,6 +189,7 @@ class FallingRiskModel:
 
     @cpt_counts.setter
     def cpt_counts(self, counts: Mapping[str, np.ndarray] | None) -> None:
+        self._posterior = None
         if counts is None:
             self._cpt_counts = None
             return
@@ -321,12 +323,134 @@ class FallingRiskModel:
         ev = self._evaluator
         return self._answer(x, on_missing, ev.factor_probabilities, ev.factor_probabilities_from_probabilities)
 
-    def _answer(self, x, on_missing: str, of_readings: Callable, of_probabilities: Callable) -> np.ndarray:
+    @property
+    def posterior(self) -> RiskPosterior:
+        """The posterior of S(a) under :attr:`cpt_counts` (built on first use, about 0.1 s).
+
+        Raises
+        ------
+        InvalidModelError
+            If the model has no counts (a hand-set model): its risk has no credible interval.
+        """
+        if self._cpt_counts is None:
+            raise InvalidModelError(f"this model (cpt_source {self.cpt_source!r}) has no cpt_counts, so its risk has "
+                                    f"no credible interval; a model learned from counts has them")
+        if self._posterior is None:
+            self._posterior = RiskPosterior(self.structure, self.gaits, self._cpt_counts)
+        return self._posterior
+
+    def risk_interval(self, x, level: float = 0.9) -> RiskInterval:
+        """A credible interval of S(a) for each gait, for one measurement vector.
+
+        Parameters
+        ----------
+        x : array_like
+            One reading per measured node, shape (n_measured,).
+        level : float
+            The interval's posterior probability, in (0, 1).
+
+        Returns
+        -------
+        RiskInterval
+            Arrays of shape (n_gaits,).
+
+        Raises
+        ------
+        InvalidModelError
+            If the model has no :attr:`cpt_counts`.
+        InvalidMeasurementError
+            If ``x`` is not one vector of finite readings.
+
+        Examples
+        --------
+        >>> from falling_risk import default_model
+        >>> interval = default_model().risk_interval([0.01, 0.005, 0.02, 0.05, 0.0, 0.0, 0.0])
+        >>> bool((interval.low <= interval.mean).all() and (interval.mean <= interval.high).all())
+        True
+        """
+        x = check_measurements(x, self.structure.measured)
+        if x.ndim != 1:
+            raise InvalidMeasurementError(f"measurements: expected one vector, got shape {x.shape}; use "
+                                          f"risk_interval_batch")
+        return self.risk_interval_batch(x, level)
+
+    def risk_interval_batch(self, x, level: float = 0.9) -> RiskInterval:
+        """Credible intervals of S(a) for a batch: measurements (..., n_measured) -> arrays (..., n_gaits).
+
+        Monte Carlo over posterior draws of every CPT S depends on (:mod:`falling_risk.posterior` states the
+        method and its error). A missing reading raises: a worst case has no interval.
+
+        Parameters
+        ----------
+        x : array_like
+            Finite readings, shape (..., n_measured).
+        level : float
+            The interval's posterior probability, in (0, 1).
+
+        Returns
+        -------
+        RiskInterval
+
+        Raises
+        ------
+        InvalidModelError
+            If the model has no :attr:`cpt_counts`.
+        InvalidMeasurementError
+            If a reading is missing or not a number.
+        ValueError
+            If ``level`` is not in (0, 1).
+        """
+        _check_probability("level", level)
+        posterior = self.posterior
+        x = check_measurements(x, self.structure.measured)
+        rows = x.reshape(-1, x.shape[-1])
+        if not np.isfinite(rows).all():
+            raise_non_finite(rows, self.structure.measured)
+        p = self._evaluator.probabilities(rows)
+        low, high = posterior.quantiles(p, [(1.0 - level) / 2.0, (1.0 + level) / 2.0])
+        shape = (*x.shape[:-1], len(self.gaits))
+        counts = {node: value.reshape(shape) for node, value in posterior.column_counts(p).items()}
+        return RiskInterval(self._evaluator.risk(rows).reshape(shape), low.reshape(shape), high.reshape(shape),
+                            float(level), counts)
+
+    def risk_bound_batch(self, x, quantile: float, on_missing: str = "raise") -> np.ndarray:
+        """The posterior ``quantile`` of S(a), a pessimistic risk to decide on: (..., n_measured) -> (..., n_gaits).
+
+        Parameters
+        ----------
+        x : array_like
+            Readings, shape (..., n_measured).
+        quantile : float
+            In (0, 1); 0.95 is the upper end of the 90 % interval.
+        on_missing : {"raise", "worst_case"}
+            Under ``"worst_case"`` a row with missing readings gets the quantile of each draw's maximum over the
+            vertices of its missing nodes' Pr(X = 1): each draw's S is multilinear in them, so the bound holds
+            for whatever they are.
+
+        Returns
+        -------
+        numpy.ndarray
+
+        Raises
+        ------
+        InvalidModelError
+            If the model has no :attr:`cpt_counts`.
+        ValueError
+            If ``quantile`` is not in (0, 1).
+        """
+        _check_probability("quantile", quantile)
+        posterior, ev = self.posterior, self._evaluator
+        return self._answer(x, on_missing, lambda rows: posterior.quantiles(ev.probabilities(rows), [quantile])[0],
+                            posterior.draws, lambda draws: draw_quantiles(draws.max(axis=0), [quantile])[0])
+
+    def _answer(self, x, on_missing: str, of_readings: Callable, of_probabilities: Callable,
+                worst: Callable = lambda values: values.max(axis=0)) -> np.ndarray:
         """``of_readings`` of rows of readings, with NaN and inf handled as ``on_missing`` says.
 
         ``of_probabilities`` computes the same answer from Pr(X = 1) of shape
-        (n_rows, n_gaits, n_measured); it is maximised over the vertices of
-        the missing nodes under ``"worst_case"``.
+        (n_rows, n_gaits, n_measured); under ``"worst_case"`` ``worst`` turns
+        its values at the vertices of the missing nodes into the row's answer
+        (by default their maximum).
         """
         check_on_missing(on_missing)
         x = check_measurements(x, self.structure.measured)
@@ -337,25 +461,32 @@ class FallingRiskModel:
         elif on_missing == "raise":
             raise_non_finite(rows, self.structure.measured)
         else:
-            out = self._worst_case(rows, finite, of_readings, of_probabilities)
+            out = self._worst_case(rows, finite, of_readings, of_probabilities, worst)
         return out.reshape(*x.shape[:-1], *out.shape[1:])
 
-    def _worst_case(self, rows, finite, of_readings: Callable, of_probabilities: Callable) -> np.ndarray:
+    def _worst_case(self, rows, finite, of_readings: Callable, of_probabilities: Callable,
+                    worst: Callable) -> np.ndarray:
         """Rows with a missing reading: the maximum over the vertices of their missing nodes."""
         complete = finite.all(axis=1)
-        worst = []
+        answers = []
         for row in np.flatnonzero(~complete):
             missing = np.flatnonzero(~finite[row])
             p = self._evaluator.probabilities(np.where(finite[row], rows[row], 0.0))
             vertices = np.array(list(product((0.0, 1.0), repeat=len(missing))))
             p = np.repeat(p, len(vertices), axis=0)
             p[:, :, missing] = vertices[:, None, :]
-            worst.append(of_probabilities(p).max(axis=0))
-        out = np.empty((len(rows), *worst[0].shape))
-        out[~complete] = worst
+            answers.append(worst(of_probabilities(p)))
+        out = np.empty((len(rows), *answers[0].shape))
+        out[~complete] = answers
         if complete.any():
             out[complete] = of_readings(rows[complete])
         return out
+
+
+def _check_probability(name: str, value) -> None:
+    """Raise ValueError naming ``name`` unless ``value`` is a number strictly between 0 and 1."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 < value < 1.0:
+        raise ValueError(f"{name}: a number in (0, 1), got {value!r}")
 
 
 def is_stability_demand(value) -> bool:

@@ -16,7 +16,7 @@ from pathlib import Path
 
 from falling_risk import load_model
 from falling_risk.bundled import DEFAULT_MODEL
-from falling_risk.cli import Command, markdown_table, positive_float, positive_int
+from falling_risk.cli import Command, fraction, markdown_table, positive_float, positive_int
 from learning.campaign.conditions import bundled_campaigns
 from learning.campaign.labels import STEP
 from learning.campaign.runner import run_campaign
@@ -123,13 +123,6 @@ EVALUATE = Command(
                 "line of JSON.")
 
 
-def _forgetting_factor(text: str) -> float:
-    value = positive_float(text)
-    if value > 1:
-        raise argparse.ArgumentTypeError(f"expected a number in (0, 1], got {text}")
-    return value
-
-
 def _add_online_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--course", default="paper_experiment",
                         help="bundled course name or a course TOML path")
@@ -143,9 +136,12 @@ def _add_online_arguments(parser: argparse.ArgumentParser) -> None:
                         help="the start model's weight: its tables count as this many rows per parent "
                              "configuration (default: the learned start's own counts, 100 rows for the hand-set "
                              "start, 2 for the uniform one)")
-    parser.add_argument("--forgetting", type=_forgetting_factor, default=1.0,
+    parser.add_argument("--forgetting", type=fraction(one_allowed=True), default=1.0,
                         help="per labelled row, the factor by which older counts weigh less, in (0, 1] "
                              "(1: nothing forgotten)")
+    parser.add_argument("--risk-quantile", type=fraction(one_allowed=False), default=None,
+                        help="decide on this posterior quantile of S under the counts learned so far, in (0, 1), "
+                             "for example 0.95, instead of S itself (default: S)")
     parser.add_argument("--out", required=True, help="folder for runs.csv, stream.parquet, counts.npz, the model, "
                                                      "learning_curve.png and summary.json")
 
@@ -154,7 +150,8 @@ def _run_online(args: argparse.Namespace) -> None:
     _end_on_sigterm()
     start = time.perf_counter()
     runs = online_runs(args.course, args.runs, args.start, args.out, strategy=args.strategy,
-                       first_seed=args.first_seed, prior_rows=args.prior_rows, forgetting=args.forgetting)
+                       first_seed=args.first_seed, prior_rows=args.prior_rows, forgetting=args.forgetting,
+                       risk_quantile=args.risk_quantile)
     print(json.dumps({"out": str(args.out), "runs": len(runs), "falls": int(runs["fell"].sum()),
                       "falls_last_10": int(runs["fell"].tail(10).sum()),
                       "wall_s": round(time.perf_counter() - start, 1)}))

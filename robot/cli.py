@@ -12,9 +12,9 @@ import logging
 from pathlib import Path
 
 from falling_risk import load_model
-from falling_risk.cli import Command, UsageError, non_negative_float, positive_float
+from falling_risk.cli import Command, UsageError, fraction, non_negative_float, positive_float
 from robot.episode.closed_loop import COURSE_MODEL, STRATEGIES, run_course
-from robot.episode.plots import plot_episode, plot_fig10
+from robot.episode.plots import plot_episode, plot_fig10, plot_risk_band
 from robot.episode.render import Camera, ffmpeg_found, load_run, save_poses, write_animation, write_page, write_stills
 from robot.episode.render.poses import POSES_FILE
 from robot.episode.render.run import SUMMARY_FILE
@@ -89,17 +89,23 @@ def _add_course_arguments(parser: argparse.ArgumentParser) -> None:
                         help="gait selection and speed adjustment (both), one of them, or neither (fixed)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the sensor noise and of rough ground")
     parser.add_argument("--duration", type=positive_float, default=400.0, help="longest simulated time [s]")
+    parser.add_argument("--risk-quantile", type=fraction(one_allowed=False), default=None,
+                        help="decide on this posterior quantile of S under the model's CPT counts, in (0, 1), for "
+                             "example 0.95, instead of S itself (default: S)")
     parser.add_argument("--out", default="out/paper_course",
-                        help="folder for log.parquet, decisions.parquet, fig10.png, poses.npz and summary.json")
+                        help="folder for log.parquet, decisions.parquet, fig10.png, risk_band.png (a model with "
+                             "CPT counts), poses.npz and summary.json")
 
 
 def _run_course(args: argparse.Namespace) -> None:
     model, params = load_model(args.model or COURSE_MODEL), _parameters(args)
     episode = run_course(args.course, model, args.strategy, params, seed=args.seed, duration_s=args.duration,
-                         progress=args.verbosity >= 0, record_poses=True)
+                         progress=args.verbosity >= 0, record_poses=True, risk_quantile=args.risk_quantile)
     out = _write_run(episode, args.out, "log.parquet")
     episode.decisions.to_parquet(out / "decisions.parquet", index=False)
     plot_fig10(episode, model, out / "fig10.png")
+    if model.cpt_counts is not None:
+        plot_risk_band(episode, model, out / "risk_band.png")
     summary = episode.summary
     print(json.dumps(summary))
     print(f"travel time {summary['time_s']:.1f} s, outcome {summary['outcome']}, "

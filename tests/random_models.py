@@ -4,9 +4,8 @@ import numpy as np
 from falling_risk import FallingRiskModel, GaitLimits, Measurement, NetworkStructure
 
 
-def random_model(seed: int, paper_structure: bool = False) -> FallingRiskModel:
-    """A model with random structure (within the layering), gaits, limits and CPTs."""
-    rng = np.random.default_rng(seed)
+def random_structure(rng: np.random.Generator, paper_structure: bool = False):
+    """A random structure (within the layering), its gaits and limits."""
     if paper_structure:
         structure = NetworkStructure.paper()
         gaits = ("biped", "quadruped")
@@ -26,6 +25,14 @@ def random_model(seed: int, paper_structure: bool = False) -> FallingRiskModel:
     limits = GaitLimits(
         measurements, {g: tuple(rng.uniform(0.01, 1.0, len(measurements))) for g in gaits}
     )
+    return structure, limits
+
+
+def random_model(seed: int, paper_structure: bool = False) -> FallingRiskModel:
+    """A model with random structure (within the layering), gaits, limits and CPTs."""
+    rng = np.random.default_rng(seed)
+    structure, limits = random_structure(rng, paper_structure)
+    gaits = limits.gaits
     cards = {**{n: 2 for n in structure.nodes}, structure.gait: len(gaits)}
     p_true = {}
     for node in (*structure.factors, structure.fall):

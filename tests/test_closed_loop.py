@@ -3,12 +3,12 @@
 import pandas as pd
 import pytest
 
-from falling_risk import load_model, paper_model
+from falling_risk import InvalidModelError, load_model, paper_model
 from falling_risk.bundled import DEFAULT_MODEL
 from falling_risk.cli import main
 from robot.episode import EpisodeConfig, run_episode
 from robot.episode.closed_loop import locomotion_policy
-from robot.episode.plots import plot_fig10
+from robot.episode.plots import plot_fig10, plot_risk_band
 from robot.sim.course import Course
 from robot.sim.terrain import Flat, Steps
 
@@ -58,6 +58,10 @@ def test_the_shipped_model_reads_the_commanded_speed_and_its_fig10_is_written(tm
     assert len(x7) >= 2 and x7.between(0.0, 0.08).all()  # above the slowest biped speed, within its range
     plot_fig10(episode, model, tmp_path / "fig10.png")
     assert (tmp_path / "fig10.png").read_bytes()[:4] == b"\x89PNG"
+    plot_risk_band(episode, model, tmp_path / "band.png")  # it has CPT counts: S with its credible band
+    assert (tmp_path / "band.png").read_bytes()[:4] == b"\x89PNG"
+    with pytest.raises(InvalidModelError, match="no cpt_counts"):
+        plot_risk_band(episode, paper_model(), tmp_path / "none.png")
 
 
 def test_an_unknown_strategy_is_named():

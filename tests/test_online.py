@@ -18,7 +18,7 @@ from learning.em import SoftEvidenceEM
 from learning.online.baselines import OnlineLogistic, PgmpyFitUpdate, prequential_risks
 from learning.online.checkpoint import load_counts, save_counts
 from learning.online.counts import StreamingCounts
-from learning.online.em import OnlineEM
+from learning.online.em import PRIOR_ROWS, OnlineEM
 from learning.online.labels import DelayedLabels
 from learning.online.runs import UNIFORM_TILT, OnlineLearningPolicy, online_runs, start_model
 from robot.episode.policy import Decision, DecisionPoint
@@ -213,7 +213,9 @@ def test_a_nan_reading_is_refused_by_name_and_not_counted():
     with pytest.raises(InvalidTrainingDataError, match="'X4'"):
         learner.step(rows)
     assert learner.counts.n_rows == 0 and learner.log_likelihood == []
-    assert learner.model is MODEL
+    x = np.full(6, 0.01)
+    assert learner.model.risk_batch(x) == pytest.approx(MODEL.risk_batch(x), abs=1e-12)  # the start's tables
+    assert learner.model.cpt_counts["Z"].sum(axis=-1) == pytest.approx(PRIOR_ROWS)  # and the prior as its counts
 
 
 # --- delayed labels ---------------------------------------------------------------------------------

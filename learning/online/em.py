@@ -91,7 +91,8 @@ class OnlineEM:
         self.counts = StreamingCounts(structure, limits.gaits, prior=prior, forgetting=forgetting)
         self.start = start
         self.log_likelihood: list[float] = []
-        self._model: FallingRiskModel | None = start
+        # the start itself where its counts are the prior; else built from the prior, which gives it counts
+        self._model: FallingRiskModel | None = start if prior_rows is None and start.cpt_counts is not None else None
 
     @classmethod
     def resume(cls, counts: StreamingCounts, start: FallingRiskModel, log_likelihood=(),

@@ -150,7 +150,7 @@ class OnlineLearningPolicy:
 
 def online_runs(course: str, runs: int, start: str, out, strategy: str = "both", first_seed: int = 1000,
                 prior_rows: float | None = None, forgetting: float = 1.0, batch_rows: int = 50,
-                duration_s: float = 400.0) -> pd.DataFrame:
+                duration_s: float = 400.0, risk_quantile: float | None = None) -> pd.DataFrame:
     """Run ``runs`` closed-loop runs of ``course``, learning online; write the results to ``out``.
 
     After every run it writes, each file whole or not at all (:func:`~learning.online.checkpoint.write_whole`),
@@ -185,6 +185,8 @@ def online_runs(course: str, runs: int, start: str, out, strategy: str = "both",
         Labelled rows per EM step.
     duration_s : float
         The longest run [s].
+    risk_quantile : float, optional
+        Decide on this posterior quantile of S (the model learned so far, under its counts) instead of S.
 
     Returns
     -------
@@ -201,13 +203,16 @@ def online_runs(course: str, runs: int, start: str, out, strategy: str = "both",
     prior_rows = PRIOR_ROWS[start] if prior_rows is None else prior_rows
     settings = {"course": str(course), "start": start, "strategy": strategy, "first_seed": first_seed,
                 "prior_rows": prior_rows, "forgetting": forgetting, "batch_rows": batch_rows, "duration_s": duration_s}
+    if risk_quantile is not None:  # only then: a checkpoint written before the option still resumes
+        settings["risk_quantile"] = risk_quantile
     learner, label_counts, table, stream = _resumed(out, settings)
     learner = learner or OnlineEM(start_model(start), prior_rows=prior_rows, forgetting=forgetting)
     labels = DelayedLabels(learner.counts.structure.measured, learner.counts.gaits, horizon_s=None)
     labels.counts = label_counts
     for run in range(len(table), runs):
         seed = first_seed + run
-        policy = OnlineLearningPolicy(locomotion_policy(learner.model, strategy), learner, labels, batch_rows)
+        layer = locomotion_policy(learner.model, strategy, risk_quantile=risk_quantile)
+        policy = OnlineLearningPolicy(layer, learner, labels, batch_rows)
         episode = run_episode(course_config(course, seed=seed, duration_s=duration_s), policy)
         policy.finish(episode)
         scored = pd.concat(policy.scored, ignore_index=True).assign(run=run) if policy.scored else pd.DataFrame()
@@ -222,7 +227,8 @@ def online_runs(course: str, runs: int, start: str, out, strategy: str = "both",
     save_model(learner.model, out / "model")
     runs_table = pd.DataFrame(table)
     plot_learning_curve(runs_table, out / "learning_curve.png", f"{course}, start {start}")
-    summary = {"course": course, "start": start, "strategy": strategy, "runs": len(runs_table),  # all it holds
+    summary = {"course": course, "start": start, "strategy": strategy, "risk_quantile": risk_quantile,
+               "runs": len(runs_table),  # all it holds
                "first_seed": first_seed,
                "prior_rows": prior_rows, "forgetting": forgetting, "batch_rows": batch_rows,
                "horizon": "the time step k: until the next decision point", "falls": int(runs_table["fell"].sum()),

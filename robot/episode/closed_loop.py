@@ -54,7 +54,7 @@ def course_parameters(model: FallingRiskModel, params: LocomotionParameters | No
 
 
 def locomotion_policy(model: FallingRiskModel, strategy: str = "both", params: LocomotionParameters | None = None,
-                      initial_gait: str = "biped") -> LocomotionPolicy:
+                      initial_gait: str = "biped", risk_quantile: float | None = None) -> LocomotionPolicy:
     """The closed loop on ``model``: the locomotion layer deciding on its Falling Risk at every decision point.
 
     A model of the risk of one step (``fall_horizon="step"``) is read as its committed risk over
@@ -74,6 +74,8 @@ def locomotion_policy(model: FallingRiskModel, strategy: str = "both", params: L
         Table I with the model's stability demand by default (:func:`course_parameters`).
     initial_gait : str
         The gait the robot starts in.
+    risk_quantile : float, optional
+        Decide on this posterior quantile of S instead of S (:class:`~robot.locomotion.forecast.FallingRiskForecast`).
 
     Returns
     -------
@@ -93,13 +95,14 @@ def locomotion_policy(model: FallingRiskModel, strategy: str = "both", params: L
     typical = model.typical_readings
     typical_errors = None if typical is None else {gait: typical[gait][:4] for gait in model.gaits}
     transition_cog_m = {gait: transition_cog_ahead_m(gait) for gait in model.gaits}
-    return LocomotionPolicy(FallingRiskForecast(model), lengths, params, initial_gait, selection, speed, commitment_m,
-                            typical_errors, transition_cog_m)
+    forecast = FallingRiskForecast(model, risk_quantile=risk_quantile)
+    return LocomotionPolicy(forecast, lengths, params, initial_gait, selection, speed, commitment_m, typical_errors,
+                            transition_cog_m)
 
 
 def run_course(course: str = "paper_experiment", model: FallingRiskModel | None = None, strategy: str = "both",
                params: LocomotionParameters | None = None, seed: int = 0, duration_s: float = 400.0,
-               progress: bool = False, record_poses: bool = False) -> Episode:
+               progress: bool = False, record_poses: bool = False, risk_quantile: float | None = None) -> Episode:
     """One closed-loop run of ``course``.
 
     Parameters
@@ -120,6 +123,8 @@ def run_course(course: str = "paper_experiment", model: FallingRiskModel | None 
         A bar over simulated time, on a terminal.
     record_poses : bool
         Keep every body's pose at every control period, to render the run (``Episode.poses``).
+    risk_quantile : float, optional
+        Decide on this posterior quantile of S instead of S (:func:`locomotion_policy`).
 
     Returns
     -------
@@ -127,7 +132,7 @@ def run_course(course: str = "paper_experiment", model: FallingRiskModel | None 
     """
     model = model or load_model(COURSE_MODEL)
     params = course_parameters(model, params)
-    policy = locomotion_policy(model, strategy, params)
+    policy = locomotion_policy(model, strategy, params, risk_quantile=risk_quantile)
     return run_episode(course_config(course, params, seed, duration_s, record_poses), policy, progress=progress)
 
 

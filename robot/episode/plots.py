@@ -1,4 +1,4 @@
-"""Figures of an episode: its log against time, and the paper's Fig. 10 of a closed-loop run.
+"""Figures of an episode: its log against time, the paper's Fig. 10 of a closed-loop run, and S with its band.
 
 matplotlib (Agg backend) is imported only when a figure is drawn, so that
 running episodes needs no plotting stack.
@@ -95,6 +95,52 @@ def plot_fig10(episode: Episode, model: FallingRiskModel, path) -> None:
     axes[3].set_xlabel("time [s]")
     s = episode.summary
     axes[0].set_title(f"{s['course']}: {s['outcome']} at {s['time_s']:.1f} s, {s['transitions']} transitions")
+    save_panels(fig, axes, path, episode.transitions)
+
+
+def plot_risk_band(episode: Episode, model: FallingRiskModel, path, level: float = 0.9) -> None:
+    """S(a) with its credible band at each decision's readings, against time; transitions shaded.
+
+    One panel per gait, on a log scale: S(a) (the posterior mean) and the central ``level`` interval of
+    :meth:`falling_risk.FallingRiskModel.risk_interval_batch`, at the readings the layer decided on (those of
+    the gait in use, read by every gait's tables). Decisions with a missing reading are left out. The axis
+    reaches down to a thousandth of the lowest S: a column that never saw a fall has a lower end that is
+    practically 0 (the shipped crawl's reaches 1e-24).
+
+    Parameters
+    ----------
+    episode : Episode
+        A closed-loop run whose decisions carry the model's readings.
+    model : FallingRiskModel
+        The model it decided on; it must have CPT counts.
+    path : str or path-like
+        The PNG to write.
+    level : float
+        The band's posterior probability.
+
+    Raises
+    ------
+    falling_risk.InvalidModelError
+        If the model has no CPT counts.
+    """
+    plt = _pyplot()
+    decisions = episode.decisions
+    x = decisions[[f"decision_{column}" for column in model.limits.columns]].to_numpy()
+    finite = np.isfinite(x).all(axis=1)
+    t = decisions["time_s"].to_numpy()[finite]
+    interval = model.risk_interval_batch(x[finite], level)
+    fig, axes = plt.subplots(len(model.gaits), 1, figsize=(9, 3 * len(model.gaits)), sharex=True, squeeze=False)
+    axes = axes[:, 0]
+    for i, (ax, gait) in enumerate(zip(axes, model.gaits)):
+        ax.fill_between(t, interval.low[:, i], interval.high[:, i], step="post", alpha=0.3,
+                        label=f"{level:.0%} credible interval")
+        ax.step(t, interval.mean[:, i], where="post", label=f"S({gait})")
+        ax.set_yscale("log")
+        ax.set_ylim(bottom=max(interval.mean[:, i].min(), 1e-300) / 1000.0)
+        ax.set_ylabel(f"S({gait})")
+    axes[-1].set_xlabel("time [s]")
+    s = episode.summary
+    axes[0].set_title(f"{s['course']}: {s['outcome']} at {s['time_s']:.1f} s; S at the readings decided on")
     save_panels(fig, axes, path, episode.transitions)
 
 

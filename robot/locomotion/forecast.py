@@ -35,12 +35,27 @@ class FallingRiskForecast:
     :meth:`falling_risk.FallingRiskModel.risk_batch`): the layer becomes more
     cautious, never less, and never sees a NaN.
 
+    With ``risk_quantile`` it forecasts a pessimistic risk instead of S: the
+    posterior quantile of S under the model's CPT counts
+    (:meth:`falling_risk.FallingRiskModel.risk_bound_batch`), high where the
+    tables behind a reading hold few rows, and never below S itself (where a
+    column seen in few rows weighs in with a small probability, S's posterior
+    has a long right tail and its 0.95 quantile can lie under its mean).
+
     Parameters
     ----------
     model : falling_risk.FallingRiskModel
         The model; its gaits are the rows of the forecast.
     on_missing : {"worst_case", "raise"}
         What a missing reading means, as in :meth:`falling_risk.FallingRiskModel.risk_batch`.
+    risk_quantile : float, optional
+        In (0, 1), for example 0.95, the upper end of the 90 % credible interval; the model must have
+        :attr:`~falling_risk.FallingRiskModel.cpt_counts`. None (the default): the mean, S itself.
+
+    Raises
+    ------
+    falling_risk.InvalidModelError
+        With ``risk_quantile``, if the model has no CPT counts.
 
     Examples
     --------
@@ -53,16 +68,24 @@ class FallingRiskForecast:
     (2, 17)
     """
 
-    def __init__(self, model, on_missing: str = "worst_case"):
-        self.model = model
+    def __init__(self, model, on_missing: str = "worst_case", risk_quantile: float | None = None):
         self.gaits = model.gaits
         self.columns = model.limits.columns  #: the readings it takes, in order (x1..x6, or x1..x7 with the speed)
         self.on_missing = on_missing
+        self.risk_quantile = risk_quantile
+        self._set(model)
+
+    def _set(self, model) -> None:
+        """Forecast from ``model``; with :attr:`risk_quantile` its posterior is built here, not in a control period."""
+        if self.risk_quantile is not None:
+            model.posterior
+        self.model = model
 
     def swap(self, model) -> None:
         """Forecast from ``model`` from the next call on (an online learner's new CPTs, between two control periods).
 
-        One assignment: a forecast under way finishes on the model it began with.
+        One assignment: a forecast under way finishes on the model it began with. With :attr:`risk_quantile`
+        the new model's posterior draws are made first (about 50 ms for the shipped model's structure).
 
         Parameters
         ----------
@@ -86,17 +109,24 @@ class FallingRiskForecast:
         if model.gaits != self.gaits or model.structure.measured != self.model.structure.measured:
             raise ValueError(f"model: gaits {list(model.gaits)} and measured nodes {list(model.structure.measured)} "
                              f"must be the forecast's {list(self.gaits)} and {list(self.model.structure.measured)}")
-        self.model = model
+        self._set(model)
 
     def __call__(self, horizon_measurements: np.ndarray) -> np.ndarray:
         x = np.asarray(horizon_measurements, dtype=float)
         if x.ndim == 2:
-            return self.model.risk_batch(x, on_missing=self.on_missing).T
+            return self._risk(x).T
         if x.ndim != 3 or x.shape[0] != len(self.gaits):
             raise ValueError(f"horizon_measurements: expected (N + 1, m) or ({len(self.gaits)}, N + 1, m), "
                              f"got {x.shape}")
         gait = np.arange(len(self.gaits))
-        return self.model.risk_batch(x, on_missing=self.on_missing)[gait, :, gait]
+        return self._risk(x)[gait, :, gait]
+
+    def _risk(self, x: np.ndarray) -> np.ndarray:
+        """S, or its posterior quantile, for readings (..., m): (..., n_gaits)."""
+        mean = self.model.risk_batch(x, on_missing=self.on_missing)
+        if self.risk_quantile is None:
+            return mean
+        return np.maximum(mean, self.model.risk_bound_batch(x, self.risk_quantile, on_missing=self.on_missing))
 
 
 def window_steps(ground_m: float, step_length_m: float) -> int:
