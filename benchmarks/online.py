@@ -14,7 +14,10 @@ with pgmpy's sampler, as ``benchmarks/learning.py`` does, and times:
   from the refit;
 * ``OnlineEM.step`` on 1,000 observed rows (readings, gait, Z; the factors latent);
 * the model swap: counts to a :class:`FallingRiskModel` (a pgmpy network and
-  its compiled evaluator) and into the forecast, against the 20 ms control period.
+  its compiled evaluator) and into the forecast, against the 20 ms control period;
+  for a forecast on the credible bound (``risk_quantile``) the swap also draws the
+  new model's posterior, before the one assignment: the learner's thread pays it,
+  not the control loop.
 
 Times are medians of repeated runs (``benchmarks/timing.py``). The last line is JSON.
 
@@ -118,6 +121,8 @@ def main():
 
     forecast = FallingRiskForecast(model)
     swap_s = per_call_s(lambda: forecast.swap(counts.model(model.limits)), 10, 5)
+    pessimistic = FallingRiskForecast(counts.model(model.limits), risk_quantile=0.95)
+    bound_swap_s = per_call_s(lambda: pessimistic.swap(counts.model(model.limits)), 3, 5)
 
     figures = {
         "update_1k_rows_us": round(update_s * 1e6, 1),
@@ -131,6 +136,7 @@ def main():
         "em_step_1k_rows_ms": round(em_step_s * 1e3, 2),
         "model_swap_ms": round(swap_s * 1e3, 2),
         "model_swap_share_of_control_period": round(swap_s / CONTROL_PERIOD_S, 3),
+        "bound_model_swap_ms": round(bound_swap_s * 1e3, 1),
         "rows": len(rows),
     }
     print(f"update of {BATCH_ROWS:,} rows: {figures['update_1k_rows_us']} us "
@@ -138,7 +144,8 @@ def main():
           f"{figures['refit_ms']} ms; pgmpy fit_update {figures['pgmpy_fit_update_ms']} ms, "
           f"off the refit by up to {pgmpy_diff:.2g} (ours {max(diff, diff_forgetting):.1e})")
     print(f"one online EM step on {BATCH_ROWS:,} rows: {figures['em_step_1k_rows_ms']} ms; model swap "
-          f"{figures['model_swap_ms']} ms ({figures['model_swap_share_of_control_period']:.1%} of a 20 ms period)")
+          f"{figures['model_swap_ms']} ms ({figures['model_swap_share_of_control_period']:.1%} of a 20 ms period); "
+          f"{figures['bound_model_swap_ms']} ms for a forecast on the credible bound (its posterior draws)")
     print(json.dumps(figures))
 
 

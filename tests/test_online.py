@@ -369,6 +369,17 @@ def test_the_online_policy_learns_in_batches_and_swaps_the_forecast():
     assert stream["risk"].between(0, 1).all() and policy.learner.counts.n_rows == pytest.approx(12)
 
 
+def test_the_online_model_has_counts_and_a_bound_that_narrows_as_it_learns():
+    learner = OnlineEM(MODEL, prior_rows=2.0)
+    pessimistic = FallingRiskForecast(learner.model, risk_quantile=0.95)  # the start model has the prior's counts
+    x = np.full((17, 6), 0.01)
+    margin = [pessimistic(x) - FallingRiskForecast(learner.model)(x)]
+    learner.step(observed_rows(MODEL, 3000, seed=5))
+    pessimistic.swap(learner.model)
+    margin.append(pessimistic(x) - FallingRiskForecast(learner.model)(x))
+    assert (margin[0] >= 0).all() and margin[1].mean() < margin[0].mean() / 2
+
+
 @pytest.mark.slow
 def test_an_online_run_writes_its_results_and_checkpoint(tmp_path):
     runs = online_runs("flat", 1, "hand-set", tmp_path, duration_s=8.0)
