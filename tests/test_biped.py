@@ -64,18 +64,24 @@ def test_the_cog_follows_the_lipm_plan(flat_walk):
 def test_the_force_feedbacks_carry_it_over_low_boxes():
     # Boxes under stiff legs: without the foot force control, the sole
     # compliance and the step adjustment, one sole takes all the weight on an
-    # edge and the robot topples (docs/simulation.md). 4-8 mm boxes: on the
-    # rubber pads the stiff walker no longer falls on 2-5 mm boxes (seed 0,
-    # 20 s; it did on rigid soles), and falls at 12.9 s on 4-8 mm ones. The
-    # balanced walker fell here too (13.0 s) until the plan's ZMP moved inside
-    # the sole centre: a sole tipped outward over a box edge, beyond the reach
-    # of the swing foot.
-    boxes = RoughGround(1.0, height_range_m=(0.004, 0.008), size_range_m=(0.10, 0.25), density_per_m2=20.0, seed=0)
-    course = Course("low_boxes", (Flat(0.5), boxes, Flat(0.7)), goal_m=2.0)
-    controlled, _ = walk(0.08, 20.0, course)
-    stiff, _ = walk(0.08, 20.0, course, force_gain_m_per_n_s=0.0, ankle_damping_nm_s_per_rad=0.0, step_gain=0.0)
-    assert controlled is None
-    assert stiff is not None and stiff.kind == "fall"
+    # edge and the robot topples (docs/simulation.md). On the rubber pads the
+    # stiff walker no longer falls on 2-5 mm boxes (it did on rigid soles); on
+    # 4-8 mm ones it falls in 3 of these 4 layouts (seeds 1-3, at 10-17 s, on
+    # the machine of 2026-12-24; seed 0 at 12.9 s on an earlier one). A single
+    # layout decides nothing: which of them topples changes with the machine's
+    # floating point. The balanced walker fell here too (13.0 s) until the
+    # plan's ZMP moved inside the sole centre: a sole tipped outward over a box
+    # edge, beyond the reach of the swing foot.
+    controlled, stiff = [], []
+    for seed in range(4):
+        boxes = RoughGround(1.0, height_range_m=(0.004, 0.008), size_range_m=(0.10, 0.25), density_per_m2=20.0,
+                            seed=seed)
+        course = Course("low_boxes", (Flat(0.5), boxes, Flat(0.7)), goal_m=2.0)
+        controlled.append(walk(0.08, 20.0, course)[0])
+        stiff.append(walk(0.08, 20.0, course, force_gain_m_per_n_s=0.0, ankle_damping_nm_s_per_rad=0.0,
+                          step_gain=0.0)[0])
+    assert controlled == [None] * 4
+    assert sum(event is not None and event.kind == "fall" for event in stiff) >= 2
 
 
 @pytest.mark.parametrize("force_n, without", [

@@ -9,11 +9,17 @@ Each row is one time step k as the locomotion layer decides on it
 step, x5 and x6 read by the laser where the step lands, x7 the speed it
 was commanded (above the slowest of Table I's range), the gait, and
 whether the step ended in a fall. Seed 0's biped crosses the cushions (its
-errors peak there, at 9-14 s), reads the riser ahead from 19.9 s, cannot
-climb it, and stands stepping against it to the end.
+errors peak there, at 10-14 s), reads the riser ahead from 20.9 s, cannot
+climb it, and steps against it until it falls there at 28.7 s.
 
-Run: ``python data/measurements/make_demo_walk.py`` (about a minute; the same
-machine writes the same file).
+Run: ``python data/measurements/make_demo_walk.py`` (about a minute). The
+same machine writes the same file, and another machine may not: a walk of
+DART contacts is chaotic, and other floating-point hardware or library
+builds change its readings from the second step on (at 1e-4 by 1.9 s). The
+file of 2026-12-24 morning, written on a Xeon, stood against the riser to
+the end; this one, written on the AMD EPYC of 2026-12-24 evening, falls.
+``tests/test_bundled.py`` simulates the walk again on the machine that runs
+it and compares the files.
 """
 
 from pathlib import Path
