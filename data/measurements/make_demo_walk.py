@@ -16,8 +16,9 @@ Run: ``python data/measurements/make_demo_walk.py`` (about a minute). The
 same machine writes the same file, and another machine may not: a walk of
 DART contacts is chaotic, and other floating-point hardware or library
 builds change its readings from the second step on (at 1e-4 by 1.9 s). The
-file of 2026-12-24 morning, written on a Xeon, stood against the riser to
-the end; this one, written on the AMD EPYC of 2026-12-24 evening, falls.
+file of 2026-12-24 afternoon, written on the machine of the earlier
+sessions, stood against the riser to the end; this one, written on the AMD
+EPYC of 2026-12-24 evening, falls.
 ``tests/test_bundled.py`` simulates the walk again on the machine that runs
 it and compares the files.
 """
