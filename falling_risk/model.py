@@ -325,7 +325,7 @@ class FallingRiskModel:
 
     @property
     def posterior(self) -> RiskPosterior:
-        """The posterior of S(a) under :attr:`cpt_counts` (built on first use, about 0.1 s).
+        """The posterior of S(a) under :attr:`cpt_counts` (built on first use, 30-50 ms for the shipped model).
 
         Raises
         ------
