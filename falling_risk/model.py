@@ -13,7 +13,7 @@ from falling_risk.errors import InvalidMeasurementError, InvalidModelError
 from falling_risk.evidence import check_measurements, check_on_missing, raise_non_finite
 from falling_risk.limits import GaitLimits
 from falling_risk.network import build_network, check_network, conditional_true, node_states
-from falling_risk.posterior import RiskInterval, RiskPosterior, draw_quantiles
+from falling_risk.posterior import RiskInterval, RiskPosterior, counts_cpt, draw_quantiles
 from falling_risk.structure import NetworkStructure
 
 #: The ``fall_horizon`` of a model of the risk of one step: Z = a fall during the time step k.
@@ -208,9 +208,7 @@ class FallingRiskModel:
                                         f"then the node's 2 states), got {table.shape}")
             if not (np.isfinite(table).all() and (table >= 0).all()):
                 raise InvalidModelError(f"cpt_counts[{node!r}]: the counts must be finite and non-negative")
-            total = table.sum(axis=-1)
-            given = np.divide(table[..., 1], total, out=np.full(total.shape, 0.5), where=total > 0)  # 0: uniform
-            worst = float(np.max(np.abs(given - conditional_true(self._network, node, parents, states))))
+            worst = float(np.max(np.abs(counts_cpt(table) - conditional_true(self._network, node, parents, states))))
             if worst > COUNTS_TOLERANCE:
                 raise InvalidModelError(f"cpt_counts[{node!r}]: the counts do not give the CPT of {node} (they are "
                                         f"{worst:.2g} off it, more than {COUNTS_TOLERANCE:g}): counts of another model")
@@ -410,7 +408,8 @@ class FallingRiskModel:
         low, high = posterior.quantiles(p, [(1.0 - level) / 2.0, (1.0 + level) / 2.0])
         shape = (*x.shape[:-1], len(self.gaits))
         counts = {node: value.reshape(shape) for node, value in posterior.column_counts(p).items()}
-        return RiskInterval(self._evaluator.risk(rows).reshape(shape), low.reshape(shape), high.reshape(shape),
+        mean = self._evaluator.risk_from_probabilities(p)
+        return RiskInterval(mean.reshape(shape), low.reshape(shape), high.reshape(shape),
                             float(level), counts)
 
     def risk_bound_batch(self, x, quantile: float, on_missing: str = "raise") -> np.ndarray:

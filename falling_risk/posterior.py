@@ -63,6 +63,27 @@ class RiskInterval:
     column_counts: dict[str, np.ndarray]
 
 
+def counts_cpt(counts: np.ndarray) -> np.ndarray:
+    """Pr(node = 1 | column) of counts shaped ``(*columns, 2)``: each column normalised, one without counts 1/2.
+
+    Parameters
+    ----------
+    counts : numpy.ndarray
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``columns``.
+
+    Examples
+    --------
+    >>> counts_cpt(np.array([[3.0, 1.0], [0.0, 0.0]])).tolist()
+    [0.25, 0.5]
+    """
+    totals = counts.sum(axis=-1)
+    return np.divide(counts[..., 1], totals, out=np.full(totals.shape, 0.5), where=totals > 0)
+
+
 def beta_draws(counts: np.ndarray, n_draws: int, rng: np.random.Generator) -> np.ndarray:
     """Draws of Pr(node = 1 | column) from each column's Beta posterior, ``(n_draws, *columns)``.
 
@@ -136,10 +157,8 @@ class RiskPosterior:
                 n_gaits: int) -> np.ndarray:
         """Draws of ``node``'s table as (draw, gait, *other parents); keeps its column totals and CPT, gait first."""
         parents, gait = self._structure.parents_of(node), self._structure.gait
-        totals = counts.sum(axis=-1)
-        cpt = np.divide(counts[..., 1], totals, out=np.full(totals.shape, 0.5), where=totals > 0)
-        self._column_totals[node] = gait_axis_first(totals, parents, gait, n_gaits)[0]
-        self._cpt[node] = gait_axis_first(cpt, parents, gait, n_gaits)[0]
+        self._column_totals[node] = gait_axis_first(counts.sum(axis=-1), parents, gait, n_gaits)[0]
+        self._cpt[node] = gait_axis_first(counts_cpt(counts), parents, gait, n_gaits)[0]
         draws = np.moveaxis(beta_draws(counts, n_draws, rng), 0, -1)  # draws last, to move the gait first
         return np.moveaxis(gait_axis_first(draws, parents, gait, n_gaits)[0], -1, 0)
 
